@@ -5,9 +5,14 @@ both pairs (Left–Right and Up–Left), fusion, triangulation into the vehicle
 frame, and ``post`` (the bumper's floor removal and decision, a callable the
 caller passes; timed as part of the frame). The reference is
 ``cv2.StereoBM`` (block size 9) on the Left–Right pair of the same images,
-with the same disparity range (distances 1–10 m: 96 disparities from 10 at
-f = 500 px, B = 0.2 m). Same process, one thread for OpenCV and numba, the
-two timed alternately so both see the same machine load; medians.
+searching the disparities the frame's matchers search: the distances of
+interest start at 1 m, and the matchers search out to
+:data:`~bumperlab.stereo.methods.SEARCH_MAX_DISTANCE_M` (100 m) before they
+keep what lies within 10 m (so that a far wall does not match a repeated
+structure inside the range), i.e. 112 disparities from 1 at f = 500 px,
+B = 0.2 m; StereoBM on only the 96 of 1–10 m would do 14 % less work than
+the frame it is compared with. Same process, one thread for OpenCV and
+numba, the two timed alternately so both see the same machine load; medians.
 
 Images: the CONTRACT's example scene (the paper4 rig at 5 m in the workshop,
 rendered by the simulator) when the renderer is available, else a synthetic
@@ -24,7 +29,8 @@ import time
 import cv2
 import numpy as np
 
-from bumperlab.stereo.methods import match_capture, pair_ranges
+from bumperlab.stereo.methods import (DEFAULT_DISTANCES_M, SEARCH_MAX_DISTANCE_M, match_capture,
+                                      pair_ranges)
 from bumperlab.stereo.middlebury import single_thread
 
 BM_BLOCK_SIZE = 9
@@ -98,7 +104,9 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
             source = "synthetic"
     left = capture.images["left"].image
     right = capture.images["right"].image
-    (dmin, num), _ = pair_ranges(capture, min_distance_m=1.0, max_distance_m=10.0)
+    # the disparities match_capture searches by default (see the module notes)
+    (dmin, num), _ = pair_ranges(capture, min_distance_m=DEFAULT_DISTANCES_M[0],
+                                 max_distance_m=SEARCH_MAX_DISTANCE_M)
     bm = cv2.StereoBM_create(numDisparities=num, blockSize=BM_BLOCK_SIZE)
     bm.setMinDisparity(dmin)
     frame_ms, bm_ms, stages = [], [], []

@@ -53,10 +53,18 @@ its haze, carrying the scene's amplitude-weighted mean range (3.3–3.5 m in
 the 3 m scenes), pulled the black items 12–21 cm nearer and dragged dark
 far regions toward the rig: TPR of the lying cylinder A at 3 m fell from
 1.00 to 0.37 and FPRs rose to 0.16–0.46, where the thesis' camera saw A at
-0.90 with FPR 0.03. Either our scenes' brightness distribution or the
-strength of this camera's scattering differs from the thesis' set-up; with
-no published value to choose between them, the default stays the ideal
-optics, and the effect is there to study.
+0.90 with FPR 0.03. The haze is the lidar's retro-reflector's: with its
+gain (``rig-retroreflector`` in :mod:`bumperlab.world.materials`, ~400
+towards a source beside the lens) its 200 x 100 mm strip returns 82–97 % of all the
+modulated light of the demo's 3 and 5 m frames, and its scattered phasor at
+the image centre is 0.7–12 times the pixel's own (0.04–0.56 without the
+strip's gain). Measured with the strip's gain set to 0, the same kernel
+leaves the rates as without scattering (A 1.00 / 0.97 at 3 / 5 m, D
+0.69 / 0.43, E 1.00 / 1.00): the scene's own surfaces scatter too little to
+hide the thin items. Whether the thesis' camera saw its reflector that
+brightly (its LEDs sit a few centimetres off the lens' axis, where the
+sheeting's gain already falls with the observation angle) is not published; the default stays the ideal optics,
+and the effect is there to study.
 
 :data:`LENS_BLUR_PX` (0.5 px) has no published basis that was found: no
 SR3000 cross-talk figure was found, and the fitted SR3000 kernel list above
