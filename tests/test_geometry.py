@@ -119,3 +119,14 @@ def test_point_cloud_select():
     pc = PointCloud(np.arange(12.0).reshape(4, 3), [0, 0, 1])
     sub = pc.select(pc.points[:, 0] > 3)
     assert len(sub) == 2 and np.allclose(sub.origin, [0, 0, 1])
+
+
+def test_point_cloud_takes_n_by_3_only():
+    from bumperlab.errors import InputError
+
+    assert PointCloud(np.zeros((0, 4)), np.zeros(3)).points.shape == (0, 3)   # empty: any shape
+    assert PointCloud(np.array([1.0, 2.0, 3.0]), np.zeros(3)).points.shape == (1, 3)
+    for bad in (np.ones((300, 4)), np.ones((10, 2)), np.ones((2, 3, 3))):
+        # reshaping an XYZI or XY array would scramble it into wrong points
+        with pytest.raises(InputError, match="must be \\(n, 3\\)"):
+            PointCloud(bad, np.zeros(3))

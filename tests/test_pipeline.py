@@ -8,6 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
+from bumperlab import pipeline
+from bumperlab.bumper.decision import Decision
 from bumperlab.io.pointcloud import read_ply_points
 
 SMALL_TRINO = "{kind: trinocular, resolution: [320, 240], focal_px: 250, rays_per_pixel: 1}"
@@ -147,3 +149,17 @@ def test_evaluation_judges_the_obstacle_points_not_the_floor():
     on_e = out.evaluation.point_item == names.index("E")
     assert on_e.sum() > 0 and ev_z[on_e].min() > 0.03
     assert results["sensors"]["tof"]["points"] == len(out.cloud)
+
+
+@pytest.mark.parametrize("mount", [{"yaw_deg": 90.0}, {"tilt_deg": 60.0}, {"mount_height_m": 5.0}])
+def test_a_sensor_that_does_not_see_the_path_stops(mount):
+    # a plausible cloud from a sensor turned away: its CLEAR would vouch for
+    # space it never looked at (the rig 3 m ahead is out of its view)
+    from bumperlab.scenario import parse_scenario
+
+    sc = parse_scenario({"version": 1, "name": "fov", "seed": 2,
+                         "rig": {"model": "paper4", "distance_m": 3.0},
+                         "sensors": [{"kind": "tof", **mount}], "ground_truth": "exact"})
+    _, outputs = pipeline.simulate_and_detect(sc)
+    d = outputs["tof"].decision
+    assert d.decision is Decision.STOP and "field of view misses 25 of 25" in d.reason

@@ -13,6 +13,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from bumperlab.errors import InputError
+
 #: Rotation from a camera's optical frame (x right, y down, z forward) to a
 #: REP 103 body frame (x forward, y left, z up) that looks along body +x.
 R_BODY_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
@@ -197,6 +199,14 @@ class PinholeCamera:
             v = self.fy * p[:, 1] / z + self.cy
         return np.stack([u, v], axis=1), z
 
+    def in_image(self, points_optical: np.ndarray) -> np.ndarray:
+        """(n,) bool: which optical-frame points lie in front of the camera and
+        project inside the image (``0 <= u <= width``, ``0 <= v <= height``)."""
+        uv, z = self.project(points_optical)
+        with np.errstate(invalid="ignore"):
+            return ((z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] <= self.width)
+                    & (uv[:, 1] >= 0) & (uv[:, 1] <= self.height))
+
     def pixel_rays(self, samples_per_pixel: int = 1, rng: np.random.Generator | None = None,
                    *, rotation: np.ndarray | None = None) -> np.ndarray:
         """Unit ray directions in the optical frame.
@@ -265,7 +275,14 @@ class PointCloud:
     origin: np.ndarray
 
     def __post_init__(self):
-        p = np.asarray(self.points, dtype=float).reshape(-1, 3)
+        p = np.asarray(self.points, dtype=float)
+        # (n, 3) only: reshaping an (n, 4) XYZI or (n, 2) array would scramble it
+        if p.size == 0:
+            p = p.reshape(0, 3)
+        elif p.shape == (3,):
+            p = p.reshape(1, 3)
+        elif p.ndim != 2 or p.shape[1] != 3:
+            raise InputError(f"point cloud: points must be (n, 3), got shape {p.shape}")
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "origin", np.asarray(self.origin, dtype=float).reshape(3))
 

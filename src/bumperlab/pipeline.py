@@ -131,6 +131,7 @@ NOMINAL_TIMING = {"trinocular": (30.0, 0.05), "stereo": (30.0, 0.05), "kinect": 
 def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generator) -> None:
     """Turn a capture into points and obstacle points, and decide; in place."""
     from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M
+    from bumperlab.bumper.monitor import MIN_3D_POINTS
     from bumperlab.bumper.pipeline import bumper_decision
 
     cfg = out.sensor.config
@@ -158,10 +159,12 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
         detector_latency_s=latency if cfg.latency_s is None else cfg.latency_s,
         frame_rate_hz=cfg.frame_rate_hz or rate, rng=rng,
         timestamp_s=getattr(cap, "timestamp_s", None), images=cap,
-        # a planar lidar sees a 70 mm leg at 4 m with 2–3 beams, 3.5 cm apart
+        # a planar lidar sees a 70 mm leg at 4 m with 2–3 beams, 3.5 cm apart,
+        # and may see nothing at all in an open hall
         min_cluster_points=2 if isinstance(cap, ScanCapture) else 10,
         min_cluster_extent_m=0.0 if isinstance(cap, ScanCapture) else MIN_CLUSTER_EXTENT_M,
-        sensor_range_m=out.sensor.max_range_m)
+        min_points=0 if isinstance(cap, ScanCapture) else MIN_3D_POINTS,
+        sensor_range_m=out.sensor.max_range_m, in_view=out.sensor.in_view)
     out.timing_ms["detect"] = (time.perf_counter() - t0) * 1e3
 
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from bumperlab.bumper.monitor import FaultMonitor, image_faults, point_faults
+from bumperlab.bumper.monitor import (FaultMonitor, age_faults, coverage_faults, image_faults,
+                                      point_faults)
 from bumperlab.geometry import PinholeCamera, PointCloud
 from bumperlab.sensors.base import CameraImage, StereoCapture
 
@@ -67,11 +68,11 @@ def test_frozen_identical_image_or_cloud():
     img, pts = _image(rng), _points(rng)
     assert mon.check(0.0, 0.0, images={"left": img}, points=pts) == []
     f = mon.check(0.04, 0.04, images={"left": img.copy()}, points=_points(rng))
-    assert f == ["frozen: image left identical to the previous frame"]
+    assert f == ["frozen: image left identical to its previous copy"]
     pts = _points(rng)
     assert mon.check(0.08, 0.08, images={"left": _image(rng)}, points=pts) == []
     f = mon.check(0.12, 0.12, images={"left": _image(rng)}, points=PointCloud(pts, np.zeros(3)))
-    assert f == ["frozen: point cloud identical to the previous frame"]
+    assert f == ["frozen: point cloud identical to its previous copy"]
 
 
 @pytest.mark.parametrize("image, word", [
@@ -114,3 +115,50 @@ def test_accepts_a_stereo_capture():
     cap = StereoCapture(images=black, baseline_lr_m=0.2, baseline_lu_m=0.2, timestamp_s=0.0)
     f = mon.check(cap.timestamp_s, 0.0, images=cap)
     assert len(f) == 1 and "'up' is black" in f[0]
+
+
+def test_frozen_across_a_dropout_and_a_stuck_double_buffer():
+    rng = np.random.default_rng(4)
+    mon = FaultMonitor(frame_rate_hz=25.0)
+    a, b = _image(rng), _image(rng)
+    assert mon.check(0.00, 0.00, images={"left": a}) == []
+    assert _kinds(mon.check(0.04, 0.04, points=_points(rng))) == []   # no image this frame
+    f = mon.check(0.08, 0.08, images={"left": a.copy()})             # A, dropout, A
+    assert f == ["frozen: image left identical to its previous copy"]
+    mon.reset()
+    assert mon.check(0.00, 0.00, images={"left": a}) == []
+    assert mon.check(0.04, 0.04, images={"left": b}) == []
+    f = mon.check(0.08, 0.08, images={"left": a.copy()})                          # A, B, A
+    assert f == ["frozen: image left identical to its copy 2 frames back"]
+    assert _kinds(mon.check(0.12, 0.12, images={"left": b.copy()})) == ["frozen"]  # ..., B
+
+
+@pytest.mark.parametrize("options", [dict(max_age_s=float("nan")), dict(max_age_s=float("inf")),
+                                     dict(max_age_s=-0.1), dict(latency_s=float("inf")),
+                                     dict(latency_s=float("nan"))])
+def test_limits_that_would_never_call_a_frame_stale_are_refused(options):
+    with pytest.raises(ValueError):
+        FaultMonitor(frame_rate_hz=25.0, **options)
+
+
+def test_a_non_finite_origin_is_implausible():
+    rng = np.random.default_rng(5)
+    far = np.vstack([_points(rng), [[1e6, 0.0, 1.0]]])
+    assert _kinds(point_faults(far, origin=np.zeros(3))) == ["implausible"]
+    f = point_faults(PointCloud(far, np.full(3, np.nan)))
+    assert _kinds(f) == ["implausible"] and "origin" in f[0]
+
+
+def test_age_faults():
+    assert age_faults(1.0, 1.05, max_age_s=0.08, frame_period_s=0.04) == []
+    assert _kinds(age_faults(1.0, 1.09, max_age_s=0.08, frame_period_s=0.04)) == ["stale"]
+    assert _kinds(age_faults(1.0, 0.95, max_age_s=0.08, frame_period_s=0.04)) == ["implausible"]
+    assert _kinds(age_faults(None, 1.0, max_age_s=0.08, frame_period_s=0.04)) == ["missing"]
+
+
+def test_coverage_faults():
+    section = np.zeros((4, 3)) + [6.3, 0.0, 1.0]
+    assert coverage_faults(section, None) == []
+    assert coverage_faults(section, np.ones(4, bool)) == []
+    f = coverage_faults(section, np.array([True, False, False, True]))
+    assert _kinds(f) == ["implausible"] and "misses 2 of 4" in f[0] and "x = 6.30 m" in f[0]

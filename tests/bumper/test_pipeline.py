@@ -95,11 +95,16 @@ def test_monitor_in_the_pipeline(scene, run, timing):
     rng = np.random.default_rng(17)
     mon = FaultMonitor(frame_rate_hz=timing.frame_rate_hz, latency_s=timing.latency_s)
     frames = [scene.cloud(scene.floor(rng, n=5000)) for _ in range(3)]
-    d0, _ = run(frames[0], monitor=mon, timestamp_s=0.0)
-    d1, _ = run(frames[1], monitor=mon, timestamp_s=0.04)
+    lat = timing.latency_s
+    d0, _ = run(frames[0], monitor=mon, timestamp_s=0.0, now_s=lat)
+    d1, _ = run(frames[1], monitor=mon, timestamp_s=0.04, now_s=0.04 + lat)
     assert d0.decision is d1.decision is Decision.CLEAR
     # the same cloud again, new timestamp: frozen
-    assert run(frames[1], monitor=mon, timestamp_s=0.08)[0].decision is Decision.STOP
+    assert run(frames[1], monitor=mon, timestamp_s=0.08, now_s=0.08 + lat)[0].decision \
+        is Decision.STOP
+    # a monitor without the clock cannot judge the frame's age
+    d, _ = run(scene.cloud(scene.floor(rng, n=5000)), monitor=mon, timestamp_s=0.10)
+    assert d.decision is Decision.STOP and "no clock" in d.reason
     # a good frame but decided 1 s after capture: stale
     d, _ = run(frames[2], monitor=mon, timestamp_s=0.12, now_s=1.12)
     assert d.decision is Decision.STOP and "stale" in d.reason
@@ -107,7 +112,7 @@ def test_monitor_in_the_pipeline(scene, run, timing):
     assert run(frames[2], monitor=mon)[0].decision is Decision.STOP
     # a black image beside a good cloud
     d, _ = run(scene.cloud(scene.floor(rng, n=5000)), monitor=mon, timestamp_s=0.20,
-               images={"left": np.zeros((48, 64), np.uint8)})
+               now_s=0.20 + lat, images={"left": np.zeros((48, 64), np.uint8)})
     assert d.decision is Decision.STOP and "black" in d.reason
 
 
@@ -116,8 +121,11 @@ def test_planar_lidar_needs_its_own_thresholds(run):
     ang = np.deg2rad(np.arange(-0.5, 1.0, 0.5))
     leg = np.column_stack([4.0 * np.cos(ang), 4.0 * np.sin(ang), np.full(3, 0.2)])
     pc = PointCloud(leg, [0.0, 0.0, 0.2])
-    assert run(pc)[0].decision is Decision.CLEAR                 # 3 points < 10: noise
-    d, _ = run(pc, min_cluster_points=2)
+    # 3 points: a blind 3D sensor (it sees at least the floor), but a planar lidar
+    d, _ = run(pc)
+    assert d.decision is Decision.STOP and "3 point(s), at least 100" in d.reason
+    assert run(pc, min_points=0)[0].decision is Decision.CLEAR   # 3 points < 10: noise
+    d, _ = run(pc, min_points=0, min_cluster_points=2)
     assert d.decision is Decision.STOP and d.nearest_obstacle_m == pytest.approx(3.9998, abs=1e-3)
     empty = PointCloud(np.zeros((0, 3)), [0.0, 0.0, 0.2])
     assert run(empty)[0].decision is Decision.STOP               # a blind 3D sensor
@@ -152,3 +160,35 @@ def test_a_depth_sensors_dark_intensity_image_is_no_fault(scene, run):
     dark_amplitude = DepthCapture(np.ones((4, 4), np.float32), np.zeros((4, 4), np.float32),
                                   "amplitude", PinholeCamera.from_focal(4, 4, 2.0), np.eye(4))
     assert run(pc, images=dark_amplitude)[0].decision is Decision.CLEAR
+
+
+def test_a_floor_far_below_the_expected_one_stops(scene, run):
+    rng = np.random.default_rng(40)
+    # the mount is 1 m off: the floor lies 1 m below where the truck believes
+    low = scene.cloud(scene.floor(rng, offset_m=-1.0), scene.box(rng, z=(-1.0, -0.4)))
+    d, obstacles = run(low)
+    assert d.decision is Decision.STOP and "mount" in d.reason and len(obstacles) == 0
+    # a floor found where expected: what lies below it is its reflection, dropped
+    glossy = scene.cloud(scene.floor(rng), scene.box(rng, z=(-0.6, -0.2)))
+    assert run(glossy)[0].decision is Decision.CLEAR
+    with pytest.raises(ValueError):
+        run(glossy, prior_height_m=float("nan"))
+
+
+def test_stale_without_a_monitor_and_an_unknown_range(scene, run, timing):
+    rng = np.random.default_rng(41)
+    pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0))
+    assert run(pc, timestamp_s=0.0, now_s=timing.latency_s)[0].decision is Decision.CLEAR
+    d, _ = run(pc, timestamp_s=0.0, now_s=100.0)
+    assert d.decision is Decision.STOP and "stale" in d.reason
+    d, _ = run(pc, sensor_range_m=float("nan"))
+    assert d.decision is Decision.SLOW and "cannot vouch" in d.reason
+
+
+def test_a_sensor_that_does_not_see_the_path_stops(scene, run):
+    rng = np.random.default_rng(42)
+    pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0))
+    assert run(pc, in_view=lambda p: np.ones(len(p), bool))[0].decision is Decision.CLEAR
+    assert run(pc, in_view=lambda p: None)[0].decision is Decision.CLEAR   # unknown: no check
+    d, obstacles = run(pc, in_view=lambda p: p[:, 2] < 1.0)   # the volume's top out of view
+    assert d.decision is Decision.STOP and "cannot vouch" in d.reason and len(obstacles) == 0

@@ -63,3 +63,13 @@ def test_refuses_impossible_volumes(bad):
     with pytest.raises(ValueError):
         DetectionVolume(**{**dict(vehicle_width_m=1.0, vehicle_height_m=2.0,
                                   stop_length_m=6.0), **bad})
+
+
+def test_far_section_spans_the_stop_zones_far_end():
+    vol = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0, stop_length_m=6.0,
+                          front_x_m=0.5, center_y_m=0.2)
+    s = vol.far_section(floor_height_m=0.1, n=5)
+    assert s.shape == (25, 3)
+    assert np.all(s[:, 0] == 6.5)
+    assert s[:, 1].min() == pytest.approx(-0.55) and s[:, 1].max() == pytest.approx(0.95)
+    assert s[:, 2].min() == pytest.approx(0.15) and s[:, 2].max() == pytest.approx(2.1)

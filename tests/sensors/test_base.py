@@ -26,3 +26,21 @@ def test_mount_pose_is_sensor_mount_pose_of_the_settings():
         assert T.tobytes() == expected.tobytes()
     np.testing.assert_allclose(mount_pose(cfg, default_height_m=0.2, optical=False)[:3, 3],
                                [0.4, 0.0, 0.2])
+
+
+def test_in_view_follows_the_mount():
+    from bumperlab.sensors.lidar2d import Lidar2D
+    from bumperlab.sensors.tof import TofCamera
+
+    ahead = np.array([[6.0, 0.0, 0.9], [6.0, 0.7, 0.05], [6.0, -0.7, 2.0], [-6.0, 0.0, 0.9]])
+    level = TofCamera("tof", TofConfig(kind="tof"))
+    assert level.in_view(ahead).tolist() == [True, True, True, False]   # 47.5° x 39.6°
+    side = TofCamera("tof", TofConfig(kind="tof", yaw_deg=90.0))
+    assert not side.in_view(ahead).any()
+    down = TofCamera("tof", TofConfig(kind="tof", tilt_deg=60.0))
+    assert not down.in_view(ahead).any()
+    # the vertical field of view: ±19.8° around the axis at 0.9 m, at 6 m
+    edge = 0.9 + 6.0 * np.tan(np.deg2rad(19.8))
+    assert level.in_view(np.array([[6.0, 0.0, edge - 0.02], [6.0, 0.0, edge + 0.02]])).tolist() \
+        == [True, False]
+    assert Lidar2D("lidar", Lidar2dConfig(kind="lidar2d")).in_view(ahead) is None

@@ -33,6 +33,13 @@ MIN_STD = 0.5 / 255.0
 MAX_RANGE_M = 50.0
 #: Plausible heights in the vehicle frame, metres.
 Z_LIMITS_M = (-5.0, 20.0)
+#: Fewest points a 3D sensor's frame may hold: it sees at least the floor in
+#: front of it (thousands of points in every rendered scene); fewer means the
+#: sensor is blind, covered or pointed away.
+MIN_3D_POINTS = 100
+#: Earlier frames each input is compared with for the frozen test: a stuck
+#: double or triple buffer repeats a frame two or three frames later.
+FROZEN_HISTORY = 3
 
 
 def _full_scale(dtype: np.dtype) -> float:
@@ -125,6 +132,9 @@ def point_faults(points, *, origin=None, max_range_m: float = MAX_RANGE_M,
         if p.ndim != 2 or p.shape[1] != 3:
             return [f"implausible: points have shape {p.shape}, expected (n, 3)"]
     origin = np.zeros(3) if origin is None else np.asarray(origin, dtype=float).reshape(3)
+    if not np.isfinite(origin).all():
+        # the range test below would pass every point
+        return [f"implausible: sensor origin {origin.tolist()} not finite"]
     if len(p) < min_points:
         return [f"missing: {len(p)} point(s), at least {min_points} expected"]
     finite = np.isfinite(p)
@@ -142,6 +152,68 @@ def point_faults(points, *, origin=None, max_range_m: float = MAX_RANGE_M,
         faults.append(f"implausible: {out_z} point(s) with z outside "
                       f"[{z_limits_m[0]:g}, {z_limits_m[1]:g}] m")
     return faults
+
+
+def age_faults(frame_timestamp_s: float | None, now_s: float, *, max_age_s: float,
+               frame_period_s: float) -> list[str]:
+    """Faults of a frame's age at ``now_s``, judged on its own.
+
+    Parameters
+    ----------
+    frame_timestamp_s : float or None
+        Capture time of the frame, seconds.
+    now_s : float
+        Time of the check, same clock, seconds.
+    max_age_s : float
+        A frame older than this is stale, seconds.
+    frame_period_s : float
+        A frame more than one period in the future is implausible, seconds.
+
+    Returns
+    -------
+    faults : list of str
+    """
+    if frame_timestamp_s is None:
+        return ["missing: no frame timestamp"]
+    ts = float(frame_timestamp_s)
+    if not (math.isfinite(ts) and math.isfinite(now_s)):
+        return [f"implausible: timestamp {ts!r} or clock {now_s!r} not finite"]
+    age = now_s - ts
+    if age > max_age_s:
+        return [f"stale: frame is {age:.3f} s old (max {max_age_s:.3f} s)"]
+    if age < -frame_period_s:
+        return [f"implausible: frame timestamp {-age:.3f} s in the future"]
+    return []
+
+
+def coverage_faults(section: np.ndarray, visible: np.ndarray | None) -> list[str]:
+    """Fault when the sensor does not see the far end of the stop zone.
+
+    A sensor turned away from the path, tilted to the floor or mounted above
+    the volume returns a plausible cloud without a point in the path: its
+    CLEAR would vouch for space it never looked at.
+
+    Parameters
+    ----------
+    section : (n, 3) float
+        :meth:`~bumperlab.bumper.volume.DetectionVolume.far_section`.
+    visible : (n,) bool or None
+        Which of them the sensor's field of view holds
+        (:meth:`bumperlab.sensors.base.Sensor.in_view`); None: unknown (no check).
+
+    Returns
+    -------
+    faults : list of str
+    """
+    if visible is None:
+        return []
+    visible = np.asarray(visible, dtype=bool)
+    missed = int(np.count_nonzero(~visible))
+    if not missed:
+        return []
+    x = float(section[0, 0]) if len(section) else float("nan")
+    return [f"implausible: the field of view misses {missed} of {len(visible)} points of the "
+            f"stop zone's far end (x = {x:.2f} m): the sensor cannot vouch for the path"]
 
 
 def _named_images(images) -> dict:
@@ -190,13 +262,14 @@ class FaultMonitor:
       fewer than ``min_points`` points;
     - stale: ``now_s - frame_timestamp_s > max_age_s``;
     - frozen: the timestamp did not advance, or an image (or the point cloud)
-      is byte-identical to the previous frame's (a real sensor's noise never
-      repeats);
+      is byte-identical to one of its last :data:`FROZEN_HISTORY` copies (a
+      real sensor's noise never repeats; the copies are kept while a frame
+      lacks that input, so A, dropout, A is frozen, and A, B, A, B too);
     - implausible: timestamp not finite, going backwards or more than one
       frame period in the future; NaN/inf or impossible points; black,
       saturated or constant images.
 
-    The state (last timestamp, a copy of the last frame) is updated on every call,
+    The state (last timestamp, the last copies of each input) is updated on every call,
     faulty or not; :meth:`reset` forgets it (after a sensor restart).
 
     Examples
@@ -217,6 +290,11 @@ class FaultMonitor:
                  image_options: dict | None = None):
         if not (math.isfinite(frame_rate_hz) and frame_rate_hz > 0):
             raise ValueError(f"frame_rate_hz must be > 0, got {frame_rate_hz!r}")
+        if not (math.isfinite(latency_s) and latency_s >= 0):
+            raise ValueError(f"latency_s must be a finite number >= 0, got {latency_s!r}")
+        if max_age_s is not None and not (math.isfinite(max_age_s) and max_age_s > 0):
+            # a NaN or infinite limit would never call a frame stale
+            raise ValueError(f"max_age_s must be a finite number > 0, got {max_age_s!r}")
         self.frame_period_s = 1.0 / frame_rate_hz
         self.max_age_s = (latency_s + 2.0 * self.frame_period_s) if max_age_s is None \
             else float(max_age_s)
@@ -228,7 +306,7 @@ class FaultMonitor:
     def reset(self) -> None:
         """Forget the previous frame."""
         self._last_timestamp_s: float | None = None
-        self._last_frames: dict = {}
+        self._history: dict = {}   # input name -> its last FROZEN_HISTORY copies
 
     def check(self, frame_timestamp_s: float | None, now_s: float, *, images=None,
               points=None) -> list[str]:
@@ -264,26 +342,27 @@ class FaultMonitor:
             if p.size:
                 frames["point cloud"] = np.array(p, copy=True)
         for what, frame in frames.items():
-            if _same(frame, self._last_frames.get(what)):
-                faults.append(f"frozen: {what} identical to the previous frame")
-        self._last_frames = frames
+            # each input against its own last copies, kept while a frame lacks
+            # it (A, none, A is frozen too), several of them (A, B, A, B)
+            kept = self._history.setdefault(what, [])
+            back = next((k for k, old in enumerate(kept) if _same(frame, old)), None)
+            if back is not None:   # counted in frames that held this input
+                faults.append(f"frozen: {what} identical to its "
+                              + ("previous copy" if back == 0 else f"copy {back + 1} frames back"))
+            kept.insert(0, frame)
+            del kept[FROZEN_HISTORY:]
         return faults
 
     def _timestamp_faults(self, ts, now_s) -> list[str]:
-        if ts is None:
-            return ["missing: no frame timestamp"]
+        faults = age_faults(ts, now_s, max_age_s=self.max_age_s,
+                            frame_period_s=self.frame_period_s)
+        if ts is None or not math.isfinite(float(ts)):
+            return faults
         ts = float(ts)
-        if not (math.isfinite(ts) and math.isfinite(now_s)):
-            return [f"implausible: timestamp {ts!r} or clock {now_s!r} not finite"]
-        faults = []
         last, self._last_timestamp_s = self._last_timestamp_s, ts
         if last is not None and ts < last:
-            faults.append(f"implausible: timestamp went backwards ({ts:.6f} s after {last:.6f} s)")
+            faults.insert(0, f"implausible: timestamp went backwards ({ts:.6f} s after "
+                             f"{last:.6f} s)")
         elif last is not None and ts == last:
-            faults.append(f"frozen: timestamp not advancing ({ts:.6f} s)")
-        age = now_s - ts
-        if age > self.max_age_s:
-            faults.append(f"stale: frame is {age:.3f} s old (max {self.max_age_s:.3f} s)")
-        elif age < -self.frame_period_s:
-            faults.append(f"implausible: frame timestamp {-age:.3f} s in the future")
+            faults.insert(0, f"frozen: timestamp not advancing ({ts:.6f} s)")
         return faults

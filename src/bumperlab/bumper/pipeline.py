@@ -6,11 +6,19 @@ import numpy as np
 
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
-from bumperlab.bumper.floor import FLOOR_MARGIN_M, level_points, remove_floor
-from bumperlab.bumper.monitor import FaultMonitor, image_faults, point_faults
+from bumperlab.bumper.floor import FLOOR_MARGIN_M, height_above, level_points, split_floor
+from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults, coverage_faults,
+                                      image_faults, point_faults)
 from bumperlab.bumper.stopping import from_vehicle
 from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
+
+
+#: This many points (and more than the floor's own, and half the cloud) ...
+BELOW_FLOOR_POINTS = 50
+#: ... lying more than this below the floor (metres; three times the floor
+#: removal's margin) mean the mount calibration is off.
+BELOW_FLOOR_M = 0.15
 
 
 def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s: float,
@@ -21,8 +29,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                     min_cluster_extent_m: float = MIN_CLUSTER_EXTENT_M, voxel_m: float = VOXEL_M,
                     floor_margin_m: float = FLOOR_MARGIN_M, prior_height_m: float = 0.0,
                     front_x_m: float = 0.0, slow_length_m: float | None = None,
-                    min_points: int = 1, sensor_range_m: float | None = None
-                    ) -> tuple[BumperDecision, PointCloud]:
+                    min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
+                    in_view=None) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
     1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
@@ -63,12 +71,34 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         See :class:`DetectionVolume`.
     min_points : int
         Without a monitor: fewer points is a fault (a 3D sensor sees at least
-        the floor).
+        the floor; default :data:`~bumperlab.bumper.monitor.MIN_3D_POINTS`,
+        pass a small number for a planar lidar).
     sensor_range_m : float, optional
         The farthest the sensor measures, metres. A sensor that cannot see to
         the end of the stop zone cannot vouch for a clear path: its CLEAR
         becomes SLOW (the truck must slow to a speed whose stopping distance
-        fits the sensor's range).
+        fits the sensor's range); so does an unknown (non-finite) range.
+    in_view : callable, optional
+        ``in_view(points) -> (n,) bool or None``: which vehicle-frame points
+        the sensor's field of view holds
+        (:meth:`bumperlab.sensors.base.Sensor.in_view`). If the far end of the
+        stop zone is not all in view, the decision is STOP
+        (:func:`~bumperlab.bumper.monitor.coverage_faults`).
+
+    Notes
+    -----
+    Fail-safe rules besides the input checks: with a ``monitor`` the frame's
+    age needs the clock (``now_s``; without it: STOP); without a monitor a
+    given ``timestamp_s`` and ``now_s`` are still judged
+    (:func:`~bumperlab.bumper.monitor.age_faults`, the monitor's default
+    limit). The floor is the lowest surface in view: when at least
+    :data:`BELOW_FLOOR_POINTS` points, more than half of the cloud and more
+    than the floor's own points, lie more than :data:`BELOW_FLOOR_M` below the
+    fitted floor (the expected one when none was found), the floor is not
+    where the mount says (a calibration fault): STOP. Fewer points below a
+    floor are dropped as its reflections (a glossy floor mirrors the scene)
+    and mismatches (measured: 714 below and 634 on the floor of the rendered
+    open hall at 5 m, out of ~10 000 trinocular points).
 
     Returns
     -------
@@ -77,15 +107,22 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         The points above the floor, vehicle frame (empty on a fault).
     """
     origin = cloud.origin if isinstance(cloud, PointCloud) else np.zeros(3)
+    if not np.isfinite(prior_height_m):
+        raise ValueError(f"prior_height_m must be finite, got {prior_height_m!r}")
     if monitor is not None:
-        if now_s is None and timestamp_s is not None:
-            now_s = float(timestamp_s) + float(detector_latency_s)
-        faults = monitor.check(timestamp_s, np.nan if now_s is None else now_s,
-                               images=images, points=cloud)
+        faults = [] if now_s is not None else [
+            "missing: no clock (now_s): the frame's age cannot be judged"]
+        # without a clock the other checks still run (and update the monitor)
+        faults += monitor.check(timestamp_s, timestamp_s if now_s is None else now_s,
+                                images=images, points=cloud)
     else:
         faults = point_faults(cloud, min_points=min_points)
         for name, image in _named_images(images):
             faults += image_faults(image, name=name)
+        if timestamp_s is not None and now_s is not None:
+            period = 1.0 / float(frame_rate_hz)
+            faults += age_faults(timestamp_s, now_s, frame_period_s=period,
+                                 max_age_s=float(detector_latency_s) + 2.0 * period)
     if faults:
         return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
 
@@ -94,17 +131,31 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     volume = DetectionVolume.from_vehicle(vehicle_cfg, stop_length_m=stop_length,
                                           slow_length_m=slow_length_m, front_x_m=front_x_m,
                                           floor_margin_m=floor_margin_m)
-    obstacles, plane = remove_floor(cloud, margin_m=floor_margin_m,
-                                    prior_height_m=prior_height_m, rng=rng)
+    if in_view is not None:
+        section = volume.far_section(floor_height_m=prior_height_m)
+        faults = coverage_faults(section, in_view(section))
+        if faults:
+            return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
+    obstacles, plane, n_floor = split_floor(cloud, margin_m=floor_margin_m,
+                                            prior_height_m=prior_height_m, rng=rng)
+    # the floor is the lowest surface in view: most of the points well below
+    # the fitted plane (or, with no floor found, below the expected one), and
+    # more than on it, is a floor that is not where the mount says
+    below = int(np.count_nonzero(height_above(cloud.points, plane) < -BELOW_FLOOR_M))
+    if below >= BELOW_FLOOR_POINTS and below > n_floor and below > 0.5 * len(cloud):
+        return stop_for_faults([
+            f"implausible: {below} point(s) more than {BELOW_FLOOR_M:.2f} m below the floor "
+            f"{'fitted' if n_floor else 'expected'} near {prior_height_m:.2f} m, "
+            f"{n_floor} on it: is the mount calibrated?"]), PointCloud(np.zeros((0, 3)), origin)
     levelled = PointCloud(level_points(obstacles.points, plane), origin)
     decision = decide(levelled, volume, min_cluster_points=min_cluster_points,
                       min_cluster_extent_m=min_cluster_extent_m, voxel_m=voxel_m)
     if (decision.decision is Decision.CLEAR and sensor_range_m is not None
-            and sensor_range_m < volume.stop_length_m):
+            and not sensor_range_m >= volume.stop_length_m):   # a NaN range too
         decision = BumperDecision(Decision.SLOW, None, 0,
-                                  f"sensor range {sensor_range_m:.2f} m is shorter than the "
-                                  f"stop zone (S = {volume.stop_length_m:.2f} m): it cannot "
-                                  "vouch for a clear path")
+                                  f"sensor range {sensor_range_m:.2f} m does not reach the end "
+                                  f"of the stop zone (S = {volume.stop_length_m:.2f} m): it "
+                                  "cannot vouch for a clear path")
     return decision, obstacles
 
 

@@ -119,6 +119,41 @@ class DetectionVolume:
         """x where the slow-down zone ends, metres."""
         return self.stop_end_x_m + self.slow_length_m
 
+    def far_section(self, *, floor_height_m: float = 0.0, n: int = 5) -> np.ndarray:
+        """Points spanning the stop zone's far end, where the sensor must see.
+
+        A grid of ``n`` x ``n`` points across the path width and from the
+        floor margin to the vehicle height, at ``x = stop_end_x_m``: a sensor
+        that sees the far end of the stop zone sees every obstacle that enters
+        it as the truck drives on (the near part of the volume may lie below
+        its field of view, as the floor in front of any forward-looking camera).
+
+        Parameters
+        ----------
+        floor_height_m : float
+            Height of the floor in the vehicle frame, metres (the volume's
+            heights are above the floor).
+        n : int
+            Points per side (>= 2).
+
+        Returns
+        -------
+        (n², 3) float
+            Vehicle frame, metres.
+
+        Examples
+        --------
+        >>> vol = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0, stop_length_m=6.0)
+        >>> vol.far_section(n=2).tolist()
+        [[6.0, -0.75, 0.05], [6.0, -0.75, 2.0], [6.0, 0.75, 0.05], [6.0, 0.75, 2.0]]
+        """
+        half = 0.5 * self.path_width_m
+        y, z = np.meshgrid(np.linspace(self.center_y_m - half, self.center_y_m + half, n),
+                           np.linspace(self.floor_margin_m, self.vehicle_height_m, n),
+                           indexing="ij")
+        return np.column_stack([np.full(y.size, self.stop_end_x_m), y.ravel(),
+                                z.ravel() + float(floor_height_m)])
+
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Zone code of every point.
 

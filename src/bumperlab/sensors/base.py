@@ -147,6 +147,29 @@ class Sensor(ABC):
         """(3,) sensor origin in the vehicle frame, metres."""
         return self.T_vehicle_sensor[:3, 3].copy()
 
+    def in_view(self, points: np.ndarray) -> np.ndarray | None:
+        """Which vehicle-frame points lie in this sensor's field of view.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Vehicle frame, metres.
+
+        Returns
+        -------
+        (n,) bool or None
+            For a sensor with a ``camera`` (pinhole intrinsics of the frame
+            ``T_vehicle_sensor``): in front of it and inside its image. None
+            for a sensor without one (a planar lidar vouches for its plane
+            only).
+        """
+        camera = getattr(self, "camera", None)
+        if camera is None:
+            return None
+        T = self.T_vehicle_sensor
+        optical = (np.asarray(points, dtype=float).reshape(-1, 3) - T[:3, 3]) @ T[:3, :3]
+        return camera.in_image(optical)
+
     def _calibration(self, **fields) -> dict:
         """``kind``, then ``fields``, then ``T_vehicle_sensor`` (nested lists):
         the frame of a :meth:`calibration`."""
