@@ -106,3 +106,150 @@ def test_staged_output_replaces_an_earlier_output_whole(tmp_path):
     assert (out / "new.txt").read_text() == "new"
     assert not (out / "old-sensor").exists()  # nothing stale survives
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+# The PLY scalar types (the original names and the sized aliases), as numpy codes.
+_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
+              "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
+              "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+
+
+def _ply(fmt, elements):
+    """PLY bytes from ``[(name, header property lines, body rows or bytes)]``: the
+    header is written from the lines, the body is the bytes or ASCII rows."""
+    header = ["ply", f"format {fmt} 1.0", "comment written by the test"]
+    body = b""
+    for name, count, props, data in elements:
+        header += [f"element {name} {count}"] + [f"property {p}" for p in props]
+        body += data if isinstance(data, bytes) else "".join(r + "\n" for r in data).encode()
+    return ("\n".join(header + ["end_header"]) + "\n").encode() + body
+
+
+@pytest.mark.parametrize("fmt", ["binary_little_endian", "binary_big_endian", "ascii"])
+@pytest.mark.parametrize("ply_type", list(_PLY_TYPES))
+def test_ply_reads_every_scalar_type_exactly(tmp_path, fmt, ply_type):
+    dt = np.dtype(_PLY_TYPES[ply_type])
+    if dt.kind in "iu":
+        hi, lo = np.iinfo(dt).max, np.iinfo(dt).min
+    else:
+        hi, lo = dt.type(0.1), dt.type(-2.5e-3)
+    xyz = np.array([[hi, lo, 7], [lo, 1, hi]], dtype=dt)
+    # A one-byte property before x shifts every coordinate off its alignment.
+    order = {"binary_big_endian": ">"}.get(fmt, "<")
+    rec = np.zeros(2, dtype=[("flag", "u1")] + [(c, order + dt.str[1:]) for c in "xyz"])
+    rec["flag"] = 9
+    for i, c in enumerate("xyz"):
+        rec[c] = xyz[:, i]
+    rows = [f"9 {' '.join(repr(v.item()) for v in p)}" for p in xyz]
+    props = ["uchar flag"] + [f"{ply_type} {c}" for c in "xyz"]
+    data = rows if fmt == "ascii" else rec.tobytes()
+    (tmp_path / "t.ply").write_bytes(_ply(fmt, [("vertex", 2, props, data)]))
+    back = read_ply_points(tmp_path / "t.ply")
+    assert back.dtype == np.float64
+    assert back.tolist() == xyz.astype(np.float64).tolist()
+
+
+def test_ply_skips_the_elements_before_the_vertices(tmp_path):
+    # Binary: a fixed-size element first (its records are 5 bytes each).
+    cams = np.array([(1.5, 2), (3.5, 4), (5.5, 6)], dtype=[("a", "<f4"), ("b", "u1")])
+    verts = np.array([(1.0, 2.0, 3.0), (-4.0, 5.0, 6.5)],
+                     dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
+    (tmp_path / "b.ply").write_bytes(_ply("binary_little_endian", [
+        ("camera", 3, ["float a", "uchar b"], cams.tobytes()),
+        ("vertex", 2, ["float x", "float y", "float z"], verts.tobytes())]))
+    assert read_ply_points(tmp_path / "b.ply").tolist() == [[1, 2, 3], [-4, 5, 6.5]]
+    # ASCII: one instance a line, so even a face list before the vertices.
+    (tmp_path / "a.ply").write_bytes(_ply("ascii", [
+        ("face", 2, ["list uchar int vertex_indices"], ["3 0 1 2", "4 0 1 2 3"]),
+        ("vertex", 2, ["float x", "float y", "float z"], ["1 2 3", "-4 5 6.5"])]))
+    assert read_ply_points(tmp_path / "a.ply").tolist() == [[1, 2, 3], [-4, 5, 6.5]]
+
+
+def test_ply_refuses_what_it_cannot_locate_or_decode(tmp_path):
+    faces = np.array([(3, (0, 1, 2))], dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    (tmp_path / "f.ply").write_bytes(_ply("binary_little_endian", [
+        ("face", 1, ["list uchar int vertex_indices"], faces.tobytes()),
+        ("vertex", 1, ["float x", "float y", "float z"], np.zeros(3, "<f4").tobytes())]))
+    with pytest.raises(InputError, match=r"f.ply: PLY element 'face' before the vertices "
+                                         r"has a list property 'vertex_indices'"):
+        read_ply_points(tmp_path / "f.ply")
+    (tmp_path / "l.ply").write_bytes(_ply("ascii", [
+        ("vertex", 1, ["list uchar int idx", "float x", "float y", "float z"],
+         ["3 1 2 3 0 0 0"])]))
+    with pytest.raises(InputError, match=r"l.ply: PLY vertex property 'idx' is a list"):
+        read_ply_points(tmp_path / "l.ply")
+
+
+@pytest.mark.parametrize("line,message", [
+    ("element vertex ten", "expected 'element NAME COUNT' with a count of 0 or more"),
+    ("element vertex", "expected 'element NAME COUNT'"),
+    ("element vertex -1", "with a count of 0 or more"),
+    ("property", "expected 'property TYPE NAME'"),
+    ("property int64 w", "unknown type 'int64'"),
+    ("property float x", "already has a property 'x'"),
+    ("end_headr", "not a PLY header keyword"),
+])
+def test_ply_refuses_a_malformed_header_line(tmp_path, line, message):
+    lines = ["ply", "format binary_little_endian 1.0", "element vertex 10", "property float x",
+             "property float y", "property float z", "end_header"]
+    if line.startswith("element"):
+        lines[2] = line  # in place of the vertex count
+    else:
+        lines.insert(-1, line)
+    text = "\n".join(lines) + "\n"
+    (tmp_path / "h.ply").write_bytes(text.encode() + np.ones(30, "<f4").tobytes())
+    with pytest.raises(InputError, match=rf"h.ply: PLY header line \d+ '.*': .*{message}"):
+        read_ply_points(tmp_path / "h.ply")
+
+
+def test_ply_with_no_vertices_and_other_edges(tmp_path):
+    for fmt in ("ascii", "binary_little_endian"):
+        (tmp_path / "z.ply").write_bytes(_ply(fmt, [
+            ("vertex", 0, ["float x", "float y", "float z"], b"")]))
+        assert read_ply_points(tmp_path / "z.ply").shape == (0, 3)
+    write_ply(tmp_path / "m.ply", np.zeros((0, 3)), faces=np.zeros((0, 3)))
+    assert read_ply_points(tmp_path / "m.ply").shape == (0, 3)
+    # A header written with CRLF line ends reads as the same file.
+    crlf = ply_bytes(np.array([[1.0, 2, 3]]))
+    head, body = crlf.split(b"end_header\n")
+    (tmp_path / "c.ply").write_bytes(head.replace(b"\n", b"\r\n") + b"end_header\r\n" + body)
+    assert read_ply_points(tmp_path / "c.ply").tolist() == [[1, 2, 3]]
+    with pytest.raises(InputError, match=r"gone.ply: no such file$"):
+        read_ply_points(tmp_path / "gone.ply")
+    (tmp_path / "a.ply").write_bytes(_ply("ascii", [
+        ("vertex", 2, ["float x", "float y", "float z"], ["0 0 0", "1 1"])]))
+    with pytest.raises(InputError, match=r"a.ply: PLY vertex 1 has 2 values, expected 3"):
+        read_ply_points(tmp_path / "a.ply")
+    (tmp_path / "e.ply").write_bytes(_ply("ascii", [("face", 0, ["uchar n"], b"")]))
+    with pytest.raises(InputError, match=r"e.ply: PLY has no vertex element"):
+        read_ply_points(tmp_path / "e.ply")
+
+
+def test_read_grey_refuses_16_bit_and_reports_each_fault_in_one_line(tmp_path, capfd):
+    write_png(tmp_path / "depth.png", np.full((4, 5), 1234, np.uint16))
+    with pytest.raises(InputError, match=r"depth.png: a 16-bit image \(uint16\), "
+                                         r"expected an 8-bit image$"):
+        read_grey(tmp_path / "depth.png")
+    with pytest.raises(InputError, match=r"missing.png: no such file$"):
+        read_grey(tmp_path / "missing.png")
+    (tmp_path / "empty.png").write_bytes(b"")
+    with pytest.raises(InputError, match=r"empty.png: empty file"):
+        read_grey(tmp_path / "empty.png")
+    good = encode_png(np.arange(20, dtype=np.uint8).reshape(4, 5))
+    (tmp_path / "cut.png").write_bytes(good[:40])
+    bad = bytearray(good)
+    bad[good.index(b"IDAT") + 6] ^= 0xFF  # a corrupt compressed stream
+    (tmp_path / "crc.png").write_bytes(bytes(bad))
+    for name in ("cut.png", "crc.png"):
+        with pytest.raises(InputError, match=rf"{name}: not a readable image$"):
+            read_grey(tmp_path / name)
+    # Neither OpenCV's warnings nor libpng's errors reach the terminal.
+    assert capfd.readouterr().err == ""
+
+
+def test_read_grey_converts_colour(tmp_path):
+    bgr = np.zeros((3, 4, 3), np.uint8)
+    bgr[..., 1] = 200
+    cv2.imwrite(str(tmp_path / "c.png"), bgr)
+    assert read_grey(tmp_path / "c.png").tolist() == cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY).tolist()

@@ -2,6 +2,7 @@
 headless browser."""
 
 import json
+import re
 import shutil
 import subprocess
 
@@ -99,3 +100,16 @@ def test_two_sensors_of_one_kind_stay_apart():
     rows = [r for r in summarise_results([a])["rows"] if r["object"] == "A"]
     assert {(r["sensor"], r["kind"], r["tpr_mean"], r["n_scenes"]) for r in rows} == {
         ("trino", "trinocular", 0.8, 1), ("wide", "trinocular", 0.2, 1)}
+
+
+def test_report_is_the_same_bytes_every_time(campaign, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(campaign, copy)
+    first = write_report(campaign, tmp_path / "one.html").read_bytes()
+    assert write_report(copy, tmp_path / "two.html").read_bytes() == first
+    text = first.decode()
+    # Each chart's div has a fixed id that its script draws into.
+    ids = ["tpr-vs-distance", "view3d-0", "view3d-1", "view3d-2"]
+    for div_id in ids:
+        assert text.count(f'id="{div_id}"') == 1 and f'getElementById("{div_id}")' in text
+    assert not re.search(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", text)

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from bumperlab.errors import InputError
+from bumperlab.io import read_input_bytes
 from bumperlab.io.atomic import write_bytes_atomic
 
 
@@ -53,12 +56,63 @@ def disparity_to_u16(disparity: np.ndarray) -> np.ndarray:
     return np.where(ok, v, 0).astype(np.uint16)
 
 
+@contextmanager
+def _stderr_silenced():
+    """Point the process's stderr (file descriptor 2) at the null device for
+    the block.
+
+    A corrupt PNG makes libpng print its own error on stderr, which OpenCV's
+    log level does not reach; the caller raises one InputError line instead.
+    """
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr: nothing to silence
+        yield
+        return
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 2)
+        os.close(null)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def read_grey(path: str | Path, *, shape: tuple[int, int] | None = None) -> np.ndarray:
-    """Read an 8-bit grey image; one-line InputError when unreadable or the
-    size differs from ``shape`` (h, w)."""
-    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    """Read an 8-bit image as grey (a colour one is converted).
+
+    Parameters
+    ----------
+    path : str or Path
+        The image file (PNG or any format OpenCV decodes).
+    shape : (int, int), optional
+        The (h, w) the image must have.
+
+    Returns
+    -------
+    numpy.ndarray
+        (h, w) uint8.
+
+    Raises
+    ------
+    InputError
+        One line naming the file: missing or unreadable, not an image, not
+        8 bits a channel (a 16-bit depth PNG is no camera frame), or a size
+        other than ``shape``.
+    """
+    data = read_input_bytes(path)
+    if not data:
+        raise InputError(f"{path}: empty file, not an image")
+    # Decoded from the bytes read above, so a missing file is reported once
+    # (not also by OpenCV's own warning); OpenCV and libpng stay silent.
+    with _stderr_silenced():
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
     if img is None:
         raise InputError(f"{path}: not a readable image")
+    if img.dtype != np.uint8:
+        raise InputError(f"{path}: a {img.dtype.itemsize * 8}-bit image ({img.dtype}), "
+                         f"expected an 8-bit image")
     if img.ndim == 3:
         img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
     if shape is not None and img.shape[:2] != tuple(shape):

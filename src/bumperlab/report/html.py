@@ -52,6 +52,16 @@ def _table_html(summary: dict, metric: str, dist: float) -> str:
             f"<caption>{title}</caption><tr><th>sensor</th>{head}</tr>{body}</table>")
 
 
+def _plot_html(fig, div_id: str) -> str:
+    """A figure's ``<div>`` and script, plotly.js left out (the page embeds it
+    once).
+
+    Plotly names the div with a random UUID unless told; a fixed ``div_id``
+    keeps the same campaign's report the same bytes.
+    """
+    return fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id)
+
+
 def _tpr_vs_distance(summary: dict) -> str:
     import plotly.graph_objects as go
 
@@ -68,10 +78,10 @@ def _tpr_vs_distance(summary: dict) -> str:
     fig.update_layout(title="TPR against distance, per sensor and item",
                       xaxis_title="distance (m)", yaxis_title="TPR", yaxis_range=[0, 1.05],
                       height=450)
-    return fig.to_html(full_html=False, include_plotlyjs=False)
+    return _plot_html(fig, "tpr-vs-distance")
 
 
-def _view3d(view: dict, title: str) -> str:
+def _view3d(view: dict, title: str, div_id: str) -> str:
     import plotly.graph_objects as go
 
     fig = go.Figure()
@@ -91,7 +101,7 @@ def _view3d(view: dict, title: str) -> str:
                                        marker={"size": 1.5, "color": colour},
                                        name=f"{name}: {what} ({len(sel)})"))
     fig.update_layout(title=title, height=550, scene={"aspectmode": "data"})
-    return fig.to_html(full_html=False, include_plotlyjs=False)
+    return _plot_html(fig, div_id)
 
 
 def build_report(campaign_dir: str | Path) -> str:
@@ -111,7 +121,7 @@ def build_report(campaign_dir: str | Path) -> str:
         for dist in distances(summary):
             parts.append(_table_html(summary, metric, dist))
     parts.append(_tpr_vs_distance(summary))
-    for scene_dir in sorted((d / "scenes").glob("*")):
+    for number, scene_dir in enumerate(sorted((d / "scenes").glob("*"))):
         res_path = scene_dir / "results.json"
         if not res_path.exists():
             continue
@@ -132,8 +142,11 @@ def build_report(campaign_dir: str | Path) -> str:
                                  for p in imgs))
         view_path = scene_dir / "view3d.json"
         if view_path.exists():
+            # The scene's place in the sorted folder list keeps ids unique
+            # whatever characters its name holds.
             parts.append(_view3d(json.loads(view_path.read_text()),
-                                 f"{res['scenario']['name']}: points and rig"))
+                                 f"{res['scenario']['name']}: points and rig",
+                                 f"view3d-{number}"))
         parts.append("</div>")
     parts.append("</body></html>")
     return "\n".join(parts)
