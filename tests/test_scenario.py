@@ -17,6 +17,11 @@ sensors:
 """
 
 
+def _sensor(spec: str) -> str:
+    """GOOD with its one sensor replaced by the flow mapping ``{spec}``."""
+    return GOOD.replace("- kind: trinocular", f"- {{{spec}}}")
+
+
 def _write(tmp_path, text, name="s.yaml"):
     p = tmp_path / name
     if isinstance(text, bytes):
@@ -67,6 +72,52 @@ BAD = {
     "reserved-name": (GOOD.replace("- kind: trinocular", "- {kind: tof, name: results.json}"),
                       "clash with output files"),
     "duplicate-names": ("version: 1\nname: t\nsensors: [{kind: tof}, {kind: tof}]\n", "unique"),
+    # a vehicle no stage can bound: no taller than the floor margin, S = 0
+    "vehicle-below-floor-margin": (GOOD + "vehicle: {height_m: 0.01}\n",
+                                   "vehicle.height_m: must be greater than 0.05"),
+    "zero-stopping-distance": (GOOD + "vehicle: {speed_mps: 0, braking_distance_m: 0, "
+                               "measuring_error_m: 0, foot_clearance_m: 0}\n",
+                               "vehicle: the stopping distance S is 0"),
+    # more rays than fit in memory
+    "trinocular-rays": (_sensor("kind: trinocular, resolution: [4096, 4096], rays_per_pixel: 64"),
+                        "sensors[0]: resolution x rays_per_pixel make 1,073,741,824 rays"),
+    "tof-rays": (_sensor("kind: tof, resolution: [4096, 4096], subrays: 256"),
+                 "sensors[0]: resolution x subrays make"),
+    "lidar-step": (_sensor("kind: lidar2d, fov_deg: 360, resolution_deg: 1e-7"),
+                   "sensors[0].resolution_deg: must be greater than or equal to 0.001"),
+    "lidar-rays": (_sensor("kind: lidar2d, fov_deg: 360, resolution_deg: 0.001, subrays: 64"),
+                   "sensors[0]: fov_deg / resolution_deg x subrays make 23,040,000 rays"),
+    # ranges whose minimum is not below their maximum; counts of the wrong form
+    "kinect-range": (_sensor("kind: kinect, min_range_m: 9, max_range_m: 2"),
+                     "sensors[0]: min_range_m must be below max_range_m"),
+    "kinect-range-beyond-default": (_sensor("kind: kinect, min_range_m: 5"),
+                                    "min_range_m must be below max_range_m (got 5.0 and 4.0"),
+    "stereo-distances": (_sensor("kind: stereo, min_distance_m: 12"),
+                         "sensors[0]: min_distance_m must be below max_distance_m"),
+    "kinect-even-window": (_sensor("kind: kinect, window: 8"), "sensors[0].window: must be odd"),
+    "rays-not-square": (_sensor("kind: stereo, rays_per_pixel: 3"),
+                        "sensors[0].rays_per_pixel: must be a square number"),
+    # poses off the truck
+    "mount-x-far": (_sensor("kind: tof, mount_x_m: 1e300"), "sensors[0].mount_x_m"),
+    "mount-y-far": (_sensor("kind: tof, mount_y_m: -11"), "sensors[0].mount_y_m"),
+    "baseline-far": (_sensor("kind: stereo, baseline_m: 1e6"), "sensors[0].baseline_m"),
+    # wrong types are refused, not coerced
+    "string-seed": (GOOD + 'seed: "3"\n', "seed: must be a valid integer (got '3')"),
+    "bool-seed": (GOOD + "seed: true\n", "seed: must be a valid integer (got True)"),
+    "float-seed": (GOOD + "seed: 3.0\n", "seed: must be a valid integer (got 3.0)"),
+    "string-daylight": (GOOD + 'environment: {daylight: "yes"}\n', "environment.daylight"),
+    "string-vignetting": (_sensor('kind: stereo, vignetting: "off"'), "sensors[0].vignetting"),
+    "float-resolution": (_sensor("kind: stereo, resolution: [640.0, 480]"),
+                         "sensors[0].resolution[0]: must be a valid integer"),
+    "set-resolution": (_sensor("kind: stereo, resolution: !!set {640, 480}"),
+                       "sensors[0].resolution"),
+    "float-version": (GOOD.replace("version: 1", "version: 1.0"), "version: must be a valid integer"),
+    "string-version": (GOOD.replace("version: 1", "version: '1'"), "version: must be a valid integer"),
+    "number-name": (GOOD.replace("name: t", "name: 12"), "name: must be a valid string"),
+    # a key given twice (the second would silently win)
+    "duplicate-key": (GOOD + "name: u\n", "line 5, column 1: duplicate key 'name' (first given at line 2)"),
+    "duplicate-nested-key": (GOOD + "rig:\n  distance_m: 3\n  distance_m: 4\n",
+                             "line 7, column 3: duplicate key 'distance_m' (first given at line 6)"),
 }
 
 
@@ -99,3 +150,55 @@ def test_rig_none_is_allowed():
     sc = parse_scenario({"version": 1, "name": "e", "rig": {"model": "none"},
                          "sensors": [{"kind": "trinocular"}]})
     assert sc.rig.model == "none"
+
+
+def test_strict_types_still_take_what_yaml_writes(tmp_path):
+    # an integer for a number, a list for a tuple, 1e6 as a number (YAML 1.2),
+    # yes/no as booleans, merge keys overriding what they merge
+    p = _write(tmp_path, "version: 1\nname: t\nseed: 7\nrig: {distance_m: 4}\n"
+                         "environment: {daylight: yes}\n"
+                         "sensors:\n  - &tof {kind: tof, resolution: [64, 48], modulation_hz: 30e6}\n"
+                         "  - {<<: *tof, name: tof2, subrays: 4}\n")
+    sc = load_scenario(p)
+    assert sc.seed == 7 and sc.rig.distance_m == 4.0 and sc.environment.daylight is True
+    assert sc.sensors[0].resolution == (64, 48) and sc.sensors[0].modulation_hz == 30e6
+    assert sc.sensors[1].name == "tof2" and sc.sensors[1].subrays == 4
+    assert sc.sensors[1].resolution == (64, 48)
+
+
+def test_validated_vehicle_always_builds_a_detection_volume():
+    """The bounds are the detection volume's own: a vehicle just above the
+    floor margin, or with only a foot clearance, is accepted and builds one."""
+    from bumperlab.bumper.floor import FLOOR_MARGIN_M
+    from bumperlab.bumper.stopping import from_vehicle
+    from bumperlab.bumper.volume import DetectionVolume
+    from bumperlab.scenario import Vehicle
+
+    for v in (Vehicle(height_m=FLOOR_MARGIN_M + 1e-3),
+              Vehicle(speed_mps=0, braking_distance_m=0, measuring_error_m=0,
+                      foot_clearance_m=1e-3),
+              Vehicle(speed_mps=0.1, braking_distance_m=0, measuring_error_m=0,
+                      foot_clearance_m=0, truck_reaction_s=0)):
+        s = from_vehicle(v, detector_latency_s=0.0, frame_rate_hz=1000.0)
+        assert DetectionVolume.from_vehicle(v, stop_length_m=s).stop_length_m > 0
+
+
+@pytest.mark.parametrize("sensor", [
+    {"kind": "trinocular", "resolution": (4096, 4096), "rays_per_pixel": 1},
+    {"kind": "tof", "resolution": (1024, 1024), "subrays": 16},
+    {"kind": "lidar2d", "fov_deg": 360.0, "resolution_deg": 0.001, "subrays": 16},
+], ids=lambda s: s["kind"])
+def test_ray_cap_admits_the_largest_sensible_frames(sensor):
+    from bumperlab.scenario import MAX_RAYS_PER_CAST
+
+    sc = parse_scenario({"version": 1, "name": "t", "sensors": [sensor]})
+    assert 0 < sc.sensors[0].rays_per_cast <= MAX_RAYS_PER_CAST
+
+
+def test_lidar_beam_count_is_the_scans():
+    from bumperlab.scenario import Lidar2dConfig
+    from bumperlab.sensors import make_sensor
+
+    for fov, step in ((180.0, 0.5), (360.0, 0.25), (100.0, 1.0)):
+        cfg = Lidar2dConfig(kind="lidar2d", fov_deg=fov, resolution_deg=step)
+        assert len(make_sensor("l", cfg).angles) == cfg.n_beams

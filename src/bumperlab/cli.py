@@ -1,12 +1,15 @@
 """The ``bumperlab`` command: a thin layer over one API function per command.
 
 Exit status: 0 success, 2 bad input (one line on stderr, no traceback),
-1 internal fault.
+1 internal fault, 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM);
+interrupted or terminated, a command leaves nothing written (its staged
+output folder is removed).
 """
 
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from pathlib import Path
 from typing import Optional
@@ -22,6 +25,19 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 ScenarioArg = typer.Argument(..., help="Scenario file (YAML, CONTRACT version 1).",
                              show_default=False)
 OutOpt = typer.Option(..., "--out", help="Output folder (written atomically).")
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised where the main thread runs so that every cleanup
+    (:func:`bumperlab.io.atomic.staged_output`) runs, as for Ctrl-C.
+
+    A BaseException, like KeyboardInterrupt: no ``except Exception`` may
+    swallow it.
+    """
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
 
 
 def _guard(fn, *args, **kwargs):
@@ -171,11 +187,17 @@ def _raise(message: str):
 
 
 def main():  # console-script entry point
+    # By default SIGTERM ends the process at once, leaving the staged output
+    # folder behind; raised as an exception it unwinds like Ctrl-C instead.
+    signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         app()
     except SystemExit as exc:
         # click reports usage errors with exit 2 already; keep its codes
         raise exc
+    except _Terminated:
+        typer.echo("bumperlab: terminated; nothing written", err=True)
+        raise SystemExit(128 + signal.SIGTERM) from None
 
 
 if __name__ == "__main__":  # pragma: no cover

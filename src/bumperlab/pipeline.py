@@ -8,7 +8,7 @@ output folder in one atomic step (:func:`bumperlab.io.atomic.staged_output`).
 from __future__ import annotations
 
 import time
-from contextlib import nullcontext
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -220,14 +220,25 @@ def write_detections(stage: Path, outputs: dict) -> None:
                     write_png(d / f"{key}.png", disparity_to_u16(arr))
 
 
-def _load(path) -> Scenario:
-    return load_scenario(path)
+@contextmanager
+def _about(scenario_path):
+    """Name the scenario file in an :class:`InputError` raised while running it.
+
+    Some bad input shows only once the scenario runs (a disparity range no
+    matcher can search, a rig too far for the lidar to find its reflector);
+    the stage that finds it names the sensor or the key, and this adds the
+    file, as every message about bad input names one.
+    """
+    try:
+        yield
+    except InputError as exc:
+        raise type(exc)(f"{scenario_path}: {exc}") from None
 
 
 def render(scenario_path: str | Path, out_dir: str | Path) -> Path:
     """``bumperlab render``: what every sensor captured, before any processing."""
-    scenario = _load(scenario_path)
-    with _progress() as progress, staged_output(out_dir) as stage:
+    scenario = load_scenario(scenario_path)
+    with _about(scenario_path), _progress() as progress, staged_output(out_dir) as stage:
         sim = build(scenario)
         outputs = capture_all(sim, progress)
         write_captures(stage, sim, outputs)
@@ -250,8 +261,8 @@ def simulate_and_detect(scenario: Scenario, progress=None):
 
 def detect(scenario_path: str | Path, out_dir: str | Path) -> Path:
     """``bumperlab detect``: render, then obstacle points and disparity maps."""
-    scenario = _load(scenario_path)
-    with _progress() as progress, staged_output(out_dir) as stage:
+    scenario = load_scenario(scenario_path)
+    with _about(scenario_path), _progress() as progress, staged_output(out_dir) as stage:
         sim, outputs = simulate_and_detect(scenario, progress)
         write_captures(stage, sim, outputs)
         write_detections(stage, outputs)
@@ -335,8 +346,8 @@ def make_ground_truth(scenario: Scenario, sim: SimulatedScene, outputs: dict):
 
 def run(scenario_path: str | Path, out_dir: str | Path) -> dict:
     """``bumperlab run``: evaluate every sensor; writes ``results.json``."""
-    scenario = _load(scenario_path)
-    with _progress() as progress, staged_output(out_dir) as stage:
+    scenario = load_scenario(scenario_path)
+    with _about(scenario_path), _progress() as progress, staged_output(out_dir) as stage:
         results, _sim, _outputs = evaluate(scenario, progress)
         write_text_atomic(stage / "results.json", json_dumps(results))
         write_text_atomic(stage / "scenario.resolved.yaml",
@@ -345,13 +356,23 @@ def run(scenario_path: str | Path, out_dir: str | Path) -> dict:
 
 
 def check_out_dir(out_dir: str | Path) -> None:
-    """Refuse an ``--out`` that bumperlab may not replace: a file, or a folder
-    that holds files bumperlab did not write (see :func:`staged_output`)."""
+    """Refuse an ``--out`` that bumperlab may not replace or create: a file, a
+    folder that holds files bumperlab did not write (see :func:`staged_output`),
+    or a path under a file or under a folder it may not write in."""
+    import os
+
     from bumperlab.io.atomic import OUTPUT_MARKER
 
     p = Path(out_dir)
     if p.exists() and not p.is_dir():
         raise InputError(f"{p}: --out exists and is not a folder")
+    # the output is staged beside --out, in the nearest folder that exists
+    # (the folders between are created)
+    parent = next(a for a in Path(os.path.abspath(p)).parents if a.exists())
+    if not parent.is_dir():
+        raise InputError(f"{p}: --out lies under {parent}, which is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"{p}: --out cannot be written: no permission to write in {parent}")
     if p.is_dir() and any(p.iterdir()) and not (p / OUTPUT_MARKER).exists():
         raise InputError(f"{p}: --out holds files bumperlab did not write; give a new or "
                          "empty folder (an earlier bumperlab output is replaced whole)")

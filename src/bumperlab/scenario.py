@@ -4,17 +4,33 @@ Every key is checked before any work starts; all problems are gathered and
 reported in one line that names the file, each key and what is allowed.
 Degrees appear only here (keys ending in ``_deg``); the rest of the code works
 in radians.
+
+Validation is strict (CONTRACT: wrong types are refused): an integer key
+takes an integer only (not ``3.0``, ``"3"`` or ``true``), a boolean key
+``true`` or ``false`` only, a text key text only; a number key takes an
+integer or a decimal. YAML has lists, not tuples: a list validates as a
+tuple key (``resolution: [640, 480]``), item by item. A YAML mapping that
+repeats a key is refused too (YAML 1.2 forbids it; PyYAML keeps the last).
+
+Besides each key's own range, the models refuse what no stage could run:
+a vehicle no taller than the floor margin (:data:`FLOOR_MARGIN_M`), a
+stopping distance of 0, more rays in one cast than :data:`MAX_RAYS_PER_CAST`,
+and ranges whose minimum is not below their maximum.
 """
 
 from __future__ import annotations
 
+import re
+from math import prod, radians
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, ClassVar, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
+                      ValidationError, field_validator, model_validator)
 
 from bumperlab.errors import ScenarioError
+from bumperlab.geometry import grid_side
 
 PRESETS = ("corridor", "workshop", "basement", "open-hall")
 WALL_TEXTURES = ("brick", "gravel", "grass", "concrete", "plain", "none")
@@ -22,15 +38,62 @@ FLOOR_TEXTURES = ("concrete", "tiles", "plain")
 RIG_MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none")
 STEREO_METHODS = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc")
 
+#: Points up to this height above the fitted floor are taken as floor and
+#: removed (:mod:`bumperlab.bumper.floor`), metres. Defined here, the lowest
+#: stage, because it bounds ``vehicle.height_m``: the detection volume spans
+#: from this margin up to the vehicle's height, so the vehicle must be taller.
+FLOOR_MARGIN_M = 0.05
+
+#: Most rays one sensor casts at once: one camera image (pixels x
+#: ``rays_per_pixel``), one TOF frame (pixels x ``subrays``), one lidar scan
+#: (beams x ``subrays``). They are held in memory together, up to ~250 bytes
+#: a ray (the TOF's peak), so ~4 GB at this cap; 2**24 is also one ray per
+#: pixel of the largest image (4096 x 4096).
+MAX_RAYS_PER_CAST = 2**24
+
+#: Most the sensor mounts may lie from the vehicle origin along x and y,
+#: metres: a sensor sits on the truck (``vehicle.width_m`` <= 10 m).
+MAX_MOUNT_OFFSET_M = 10.0
+
 
 class _Strict(BaseModel):
-    """Unknown keys are refused; NaN and infinity are refused."""
+    """Unknown keys, wrong types, NaN and infinity are refused (module notes)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+
+
+def _list_as_tuple(value):
+    # YAML reads a sequence as a list; strict mode takes only a tuple for a
+    # tuple key, so a list is turned into one here and its items still
+    # validated strictly (anything else, e.g. a YAML set, stays refused).
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _odd(value: int | None) -> int | None:
+    if value is not None and value % 2 == 0:
+        raise ValueError("must be odd")
+    return value
+
+
+def _square(value: int) -> int:
+    # samples are laid on a k x k stratified grid (bumperlab.geometry.grid_side)
+    if grid_side(value) is None:
+        raise ValueError("must be a square number: 1, 4, 9, 16, 25, ...")
+    return value
 
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
+#: A distance between two cameras (or a camera and a projector) on the truck.
+Baseline = Annotated[float, Field(gt=0, le=MAX_MOUNT_OFFSET_M)]
+MountOffset = Annotated[float, Field(ge=-MAX_MOUNT_OFFSET_M, le=MAX_MOUNT_OFFSET_M)]
+SquareCount = Annotated[int, AfterValidator(_square)]
+
+
+def _resolution(min_px: int):
+    """The type of a ``resolution`` key: (width, height) pixels, each in [min_px, 4096]."""
+    side = Annotated[int, Field(ge=min_px, le=4096)]
+    return Annotated[tuple[side, side], BeforeValidator(_list_as_tuple)]
 
 
 class Environment(_Strict):
@@ -54,46 +117,66 @@ class _SensorBase(_Strict):
     # a folder name under --out: letters, digits, '-', '_', '.'; not hidden
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$")] | None = None
     mount_height_m: Annotated[float, Field(gt=0, le=5)] | None = None
-    mount_x_m: float = 0.0
-    mount_y_m: float = 0.0
+    mount_x_m: MountOffset = 0.0
+    mount_y_m: MountOffset = 0.0
     tilt_deg: Annotated[float, Field(ge=-60, le=60)] | None = None
     yaw_deg: Annotated[float, Field(ge=-180, le=180)] = 0.0
     frame_rate_hz: Annotated[float, Field(gt=0, le=1000)] | None = None
     # exposure-to-decision latency of the sensor and its detector, seconds
     latency_s: Annotated[float, Field(ge=0, le=5)] | None = None
 
+    #: The keys that set :attr:`rays_per_cast`, named when it is too large; by
+    #: default it is their product (a ``resolution`` counts its pixels).
+    RAY_KEYS: ClassVar[tuple[str, ...]] = ()
+
+    @property
+    def rays_per_cast(self) -> int:
+        """Rays the sensor casts at once (see :data:`MAX_RAYS_PER_CAST`)."""
+        return prod(prod(v) if isinstance(v, tuple) else v
+                    for v in (getattr(self, key) for key in self.RAY_KEYS))
+
+    @model_validator(mode="after")
+    def _rays_fit_in_memory(self):
+        n = self.rays_per_cast
+        if n > MAX_RAYS_PER_CAST:
+            raise ValueError(f"{' x '.join(self.RAY_KEYS)} make {n:,} rays cast at once, more "
+                             f"than the {MAX_RAYS_PER_CAST:,} that fit in memory; lower "
+                             f"{' or '.join(self.RAY_KEYS)}")
+        return self
+
 
 class _StereoOptions(_Strict):
     method: Literal["sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc",
                     "poi-ssd-vnc"] = "sparse-edge"
-    resolution: tuple[Annotated[int, Field(ge=32, le=4096)],
-                      Annotated[int, Field(ge=32, le=4096)]] = (640, 480)
+    resolution: _resolution(32) = (640, 480)
     focal_px: PositiveFloat = 500.0
-    baseline_m: PositiveFloat = 0.2
-    rays_per_pixel: Annotated[int, Field(ge=1, le=64)] = 4
+    baseline_m: Baseline = 0.2
+    rays_per_pixel: Annotated[SquareCount, Field(ge=1, le=64)] = 4
     exposure: PositiveFloat = 1.0
     gamma: PositiveFloat = 2.2
     noise_a: NonNegFloat = 0.4       # Poisson part of σ² = a·y + b (y in DN)
     noise_b: NonNegFloat = 1.0       # read-noise variance, DN²
     vignetting: bool = True
     num_disparities: Annotated[int, Field(ge=16, le=512)] | None = None
-    block_size: Annotated[int, Field(ge=1, le=31)] | None = None
+    block_size: Annotated[int, Field(ge=1, le=31), AfterValidator(_odd)] | None = None
     uniqueness_ratio: NonNegFloat | None = None
     min_distance_m: PositiveFloat = 1.0
     max_distance_m: PositiveFloat = 10.0
 
-    @field_validator("block_size")
-    @classmethod
-    def _odd(cls, v):
-        if v is not None and v % 2 == 0:
-            raise ValueError("must be odd")
-        return v
+    RAY_KEYS: ClassVar[tuple[str, ...]] = ("resolution", "rays_per_pixel")
+
+    @model_validator(mode="after")
+    def _distances_ordered(self):
+        if not self.min_distance_m < self.max_distance_m:
+            raise ValueError(f"min_distance_m must be below max_distance_m (got "
+                             f"{self.min_distance_m} and {self.max_distance_m})")
+        return self
 
 
 class TrinocularConfig(_StereoOptions, _SensorBase):
     kind: Literal["trinocular"]
     pairs: Literal["both", "horizontal", "vertical"] = "both"
-    vertical_baseline_m: PositiveFloat | None = None  # default: baseline_m
+    vertical_baseline_m: Baseline | None = None  # default: baseline_m
     auto_exposure: bool = False      # exposure from the Left image's median radiance
 
 
@@ -104,33 +187,56 @@ class StereoConfig(_StereoOptions, _SensorBase):
 
 class KinectConfig(_SensorBase):
     kind: Literal["kinect"]
-    resolution: tuple[Annotated[int, Field(ge=32, le=4096)],
-                      Annotated[int, Field(ge=32, le=4096)]] = (640, 480)
+    resolution: _resolution(32) = (640, 480)
     focal_px: PositiveFloat = 580.0
-    baseline_m: PositiveFloat = 0.075
+    baseline_m: Baseline = 0.075
     near_mode: bool = False
     min_range_m: PositiveFloat | None = None
     max_range_m: PositiveFloat | None = None
-    window: Annotated[int, Field(ge=3, le=31)] = 9
+    window: Annotated[int, Field(ge=3, le=31), AfterValidator(_odd)] = 9
     subpixel: Annotated[int, Field(ge=1, le=64)] = 8
     # seed of the device's fixed dot pattern (bumperlab.sensors.kinect)
     pattern_seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 20101104
 
+    #: (min, max) depth the device reports, metres, by ``near_mode``, where
+    #: ``min_range_m`` / ``max_range_m`` are not given.
+    DEVICE_RANGE_M: ClassVar[dict[bool, tuple[float, float]]] = {False: (0.8, 4.0),
+                                                                 True: (0.4, 3.0)}
+    # one ray per pixel (the projector's shadow rays are cast apart)
+    RAY_KEYS: ClassVar[tuple[str, ...]] = ("resolution",)
+
+    @property
+    def range_m(self) -> tuple[float, float]:
+        """(min, max) depth reported, metres: the keys, else :attr:`DEVICE_RANGE_M`."""
+        lo, hi = self.DEVICE_RANGE_M[self.near_mode]
+        return (float(lo if self.min_range_m is None else self.min_range_m),
+                float(hi if self.max_range_m is None else self.max_range_m))
+
+    @model_validator(mode="after")
+    def _range_ordered(self):
+        lo, hi = self.range_m
+        if not lo < hi:
+            raise ValueError(f"min_range_m must be below max_range_m (got {lo} and {hi}; "
+                             f"a key not given is the device's, near_mode {self.near_mode})")
+        return self
+
 
 class TofConfig(_SensorBase):
     kind: Literal["tof"]
-    resolution: tuple[Annotated[int, Field(ge=16, le=4096)],
-                      Annotated[int, Field(ge=16, le=4096)]] = (176, 144)
+    resolution: _resolution(16) = (176, 144)
     hfov_deg: Annotated[float, Field(gt=1, lt=179)] = 47.5
     modulation_hz: PositiveFloat = 20e6
-    subrays: Annotated[int, Field(ge=1, le=256)] = 16
+    subrays: Annotated[SquareCount, Field(ge=1, le=256)] = 16
     amplitude_threshold: NonNegFloat | None = None
+
+    RAY_KEYS: ClassVar[tuple[str, ...]] = ("resolution", "subrays")
 
 
 class Lidar2dConfig(_SensorBase):
     kind: Literal["lidar2d"]
     fov_deg: Annotated[float, Field(gt=0, le=360)] = 180.0
-    resolution_deg: Annotated[float, Field(gt=0, le=5)] = 0.5
+    # finer than a thousandth of a degree no scanner resolves (360 000 beams a turn)
+    resolution_deg: Annotated[float, Field(ge=0.001, le=5)] = 0.5
     max_range_m: PositiveFloat = 8.0
     range_resolution_m: PositiveFloat = 0.001
     beam_divergence_deg: NonNegFloat | None = None
@@ -140,6 +246,22 @@ class Lidar2dConfig(_SensorBase):
     range_sigma_m: NonNegFloat = 0.005           # statistical range error, 1 σ
     pulse_length_m: PositiveFloat = 0.3          # returns closer than this merge
     detection_threshold: PositiveFloat = 2.5e-4  # least echo energy detected
+
+    RAY_KEYS: ClassVar[tuple[str, ...]] = ("fov_deg / resolution_deg", "subrays")  # see below
+
+    @property
+    def n_beams(self) -> int:
+        """Beams of one scan: ``fov_deg`` in ``resolution_deg`` steps, both ends
+        included, except on a full turn (where they are one beam)."""
+        full_turn = self.fov_deg >= 360.0 - 1e-9
+        # in radians, as the scanner's angles are (a half step rounds alike)
+        steps = radians(self.fov_deg) / radians(self.resolution_deg)
+        return int(round(steps)) + (0 if full_turn else 1)
+
+    @property
+    def rays_per_cast(self) -> int:
+        """Rays of one scan: beams x ``subrays``."""
+        return self.n_beams * self.subrays
 
 
 SensorConfig = Annotated[
@@ -164,16 +286,27 @@ class Vehicle(_Strict):
     speed_mps: Annotated[float, Field(ge=0, le=20)] = 2.78
     braking_distance_m: Annotated[float, Field(ge=0, le=50)] = 5.0
     width_m: Annotated[float, Field(gt=0, le=10)] = 1.0
-    height_m: Annotated[float, Field(gt=0, le=10)] = 2.0
+    height_m: Annotated[float, Field(gt=FLOOR_MARGIN_M, le=10)] = 2.0  # above the floor margin
     truck_reaction_s: NonNegFloat = 0.1
     measuring_error_m: NonNegFloat = 0.1    # ZM
     foot_clearance_m: NonNegFloat = 0.15    # F
+
+    @model_validator(mode="after")
+    def _stopping_distance_positive(self):
+        # S = w·(speed·(t1 + t2) + braking) + ZM + F (bumperlab.bumper.stopping):
+        # the sensor's reaction time t1 is > 0 for every sensor (a finite frame
+        # rate), so S > 0 unless the speed and all three distances are 0.
+        if self.speed_mps == 0 and (self.braking_distance_m + self.measuring_error_m
+                                    + self.foot_clearance_m) == 0:
+            raise ValueError("the stopping distance S is 0: give speed_mps, braking_distance_m, "
+                             "measuring_error_m or foot_clearance_m a value > 0")
+        return self
 
 
 class Scenario(_Strict):
     """A whole scenario file (CONTRACT version 1)."""
 
-    version: Literal[1]
+    version: Annotated[int, Field(ge=1, le=1)]  # the only version (parse_scenario names others)
     name: Annotated[str, Field(min_length=1)]
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     environment: Environment = Environment()
@@ -229,7 +362,9 @@ def _describe(err: dict) -> str:
         return f"needs 'kind', one of {', '.join(SENSOR_KINDS)}"
     if kind == "finite_number":
         return f"must be a finite number{got_s}"
-    return f"{err['msg'].removeprefix('Value error, ')}{got_s}"
+    # pydantic's "Input should be ..." read as a rule about the key
+    msg = err["msg"].removeprefix("Value error, ").replace("Input should be", "must be", 1)
+    return f"{msg}{got_s}"
 
 
 def parse_scenario(data, source: str = "<scenario>") -> Scenario:
@@ -251,8 +386,11 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         what = "empty" if data is None else f"a {type(data).__name__}, not a mapping of keys"
         raise ScenarioError(f"{source}: the scenario is {what}; expected keys such as "
                             "'version: 1', 'name', 'sensors'")
-    if "version" in data and data["version"] != 1:
-        raise ScenarioError(f"{source}: version: unsupported version {data['version']!r}; "
+    version = data.get("version")
+    # another integer is a version this bumperlab does not know; any other
+    # type is refused by the model like every key's wrong type
+    if isinstance(version, int) and not isinstance(version, bool) and version != 1:
+        raise ScenarioError(f"{source}: version: unsupported version {version!r}; "
                             "this bumperlab reads version 1")
     try:
         return Scenario.model_validate(data)
@@ -264,13 +402,57 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{source}: " + "; ".join(parts)) from None
 
 
+class _DuplicateKeyError(yaml.constructor.ConstructorError):
+    """A mapping that gives one key twice (reported like any broken YAML)."""
+
+
+class _ScenarioLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` with two YAML 1.2 rules that PyYAML (YAML 1.1) lacks.
+
+    - A mapping may not repeat a key. PyYAML keeps the last value silently;
+      a repeated key in a scenario is a slip (two ``name`` lines, a block
+      pasted twice) whose first value would be lost unseen.
+    - ``1e6`` and ``2.5e-4`` are numbers. YAML 1.1 wants a dot (``1.0e6``)
+      and reads them as text, which strict validation would then refuse.
+    """
+
+    def construct_mapping(self, node, deep=False):
+        first_seen = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<': merged keys may be overridden
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = first_seen.setdefault(key, key_node)
+            except TypeError:  # unhashable: the base constructor reports it
+                continue
+            if first is not key_node:
+                raise _DuplicateKeyError(
+                    problem=f"duplicate key {key!r} (first given at line "
+                            f"{first.start_mark.line + 1})", problem_mark=key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.1's float forms, plus an exponent without a dot (1e6, -2E-3)
+_ScenarioLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+                  |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file.
 
     Raises
     ------
     ScenarioError
-        The file is missing, unreadable, not YAML, or does not validate.
+        The file is missing, unreadable, not YAML (a repeated key included),
+        or does not validate.
     """
     path = Path(path)
     try:
@@ -284,7 +466,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if "\x00" in text:
         raise ScenarioError(f"{path}: not a text file (binary data); expected a YAML scenario")
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_ScenarioLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -209,10 +209,12 @@ def test_calibration_and_resolution(tof):
 
 
 def test_subrays_must_be_square():
-    from bumperlab.errors import InputError
+    # the sub-rays lie on a k x k grid; the scenario refuses any other count
+    from bumperlab.errors import ScenarioError
+    from bumperlab.scenario import parse_scenario
 
-    with pytest.raises(InputError, match="square"):
-        TofCamera(name="tof", config=TofConfig(kind="tof", subrays=20))
+    with pytest.raises(ScenarioError, match=r"sensors\[0\]\.subrays: must be a square number"):
+        parse_scenario({"version": 1, "name": "t", "sensors": [{"kind": "tof", "subrays": 20}]})
 
 
 # -- scattering inside the lens and housing (Mure-Dubois & Hügli 2007) --------

@@ -23,9 +23,9 @@ import numpy as np
 from numba import njit
 
 from bumperlab.geometry import PointCloud
-
-#: Points up to this height above the fitted floor are removed, metres.
-FLOOR_MARGIN_M = 0.05
+# Points up to this height above the fitted floor are removed, metres; defined
+# with the scenario, whose vehicle height it bounds.
+from bumperlab.scenario import FLOOR_MARGIN_M  # noqa: F401  (re-exported)
 
 
 def prior_plane(height_m: float = 0.0) -> np.ndarray:

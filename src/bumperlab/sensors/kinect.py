@@ -713,15 +713,6 @@ class Kinect(DepthCamera):
     intensity_name: ClassVar[str] = "ir"
     default_mount_height_m: ClassVar[float] = DEFAULT_MOUNT_HEIGHT_M
 
-    def __post_init__(self):
-        c = self.config
-        if c.window % 2 != 1:
-            raise InputError(f"sensor '{self.name}': window must be odd, got {c.window}")
-        lo, hi = self.range_m
-        if not 0 < lo < hi:
-            raise InputError(f"sensor '{self.name}': min_range_m must be below max_range_m "
-                             f"(got {lo} and {hi})")
-
     # -- geometry ----------------------------------------------------------
     @property
     def camera(self) -> PinholeCamera:
@@ -736,11 +727,9 @@ class Kinect(DepthCamera):
 
     @property
     def range_m(self) -> tuple[float, float]:
-        """(min, max) depth the device reports: 0.8–4.0 m, near mode 0.4–3.0 m."""
-        c = self.config
-        lo, hi = (0.4, 3.0) if c.near_mode else (0.8, 4.0)
-        return (float(c.min_range_m if c.min_range_m is not None else lo),
-                float(c.max_range_m if c.max_range_m is not None else hi))
+        """(min, max) depth the device reports: 0.8–4.0 m, near mode 0.4–3.0 m
+        (:attr:`bumperlab.scenario.KinectConfig.range_m`, ordered by the scenario)."""
+        return self.config.range_m
 
     @property
     def projector_position(self) -> np.ndarray:

@@ -223,10 +223,8 @@ class Lidar2D(Sensor):
     @property
     def angles(self) -> np.ndarray:
         """(n,) beam angles in the scan plane, radians (0 ahead, + left)."""
-        fov = np.deg2rad(self.config.fov_deg)
         step = np.deg2rad(self.config.resolution_deg)
-        full_turn = self.config.fov_deg >= 360.0 - 1e-9
-        n = int(round(fov / step)) + (0 if full_turn else 1)
+        n = self.config.n_beams
         return (np.arange(n) - (n - 1) / 2.0) * step
 
     @property

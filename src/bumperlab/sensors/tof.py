@@ -166,7 +166,7 @@ import numpy as np
 from scipy.signal import fftconvolve
 
 from bumperlab.errors import InputError
-from bumperlab.geometry import PinholeCamera, grid_side
+from bumperlab.geometry import PinholeCamera
 from bumperlab.sensors.base import DepthCamera
 from bumperlab.world.shading import albedo_at
 
@@ -495,12 +495,6 @@ class TofCamera(DepthCamera):
     scattering: bool = False
     intensity_name: ClassVar[str] = "amplitude"
     default_mount_height_m: ClassVar[float] = DEFAULT_MOUNT_HEIGHT_M
-
-    def __post_init__(self):
-        n = int(self.config.subrays)
-        if grid_side(n) is None:
-            raise InputError(f"sensor '{self.name}': subrays must be a square number "
-                             f"(16, 25, 36, ...), got {n}")
 
     # -- geometry ----------------------------------------------------------
     @property
