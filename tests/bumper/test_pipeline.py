@@ -192,3 +192,23 @@ def test_a_sensor_that_does_not_see_the_path_stops(scene, run):
     assert run(pc, in_view=lambda p: None)[0].decision is Decision.CLEAR   # unknown: no check
     d, obstacles = run(pc, in_view=lambda p: p[:, 2] < 1.0)   # the volume's top out of view
     assert d.decision is Decision.STOP and "cannot vouch" in d.reason and len(obstacles) == 0
+
+
+def test_a_short_stop_zone_is_judged_where_the_camera_sees_the_whole_path(scene, run):
+    # a slow truck: S = 0.93 m, whose 2 m tall cross-section a ±20° camera at
+    # 0.9 m sees only in part, as at the slow zone's end (1.8 m); from 3.0 m on
+    # it sees it all
+    from bumperlab.scenario import Vehicle
+
+    slow = Vehicle(speed_mps=0.5, braking_distance_m=0.5, width_m=1.0, height_m=2.0)
+    half_fov = np.tan(np.deg2rad(20.0))
+
+    def camera(p):   # level at 0.9 m, ±20° vertically, ±30° horizontally
+        return (np.abs(p[:, 2] - 0.9) <= half_fov * p[:, 0]) & (np.abs(p[:, 1]) <= 0.58 * p[:, 0])
+
+    rng = np.random.default_rng(43)
+    pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0))
+    d, _ = run(pc, vehicle_cfg=slow, in_view=camera, sensor_range_m=7.5)
+    assert d.decision is Decision.CLEAR
+    d, _ = run(pc, vehicle_cfg=slow, in_view=camera, sensor_range_m=2.5)   # it never does
+    assert d.decision is Decision.STOP and "x = 0.93 m" in d.reason

@@ -187,7 +187,7 @@ def age_faults(frame_timestamp_s: float | None, now_s: float, *, max_age_s: floa
 
 
 def coverage_faults(section: np.ndarray, visible: np.ndarray | None) -> list[str]:
-    """Fault when the sensor does not see the far end of the stop zone.
+    """Fault when the sensor does not see the whole cross-section of the path.
 
     A sensor turned away from the path, tilted to the floor or mounted above
     the volume returns a plausible cloud without a point in the path: its
@@ -213,7 +213,7 @@ def coverage_faults(section: np.ndarray, visible: np.ndarray | None) -> list[str
         return []
     x = float(section[0, 0]) if len(section) else float("nan")
     return [f"implausible: the field of view misses {missed} of {len(visible)} points of the "
-            f"stop zone's far end (x = {x:.2f} m): the sensor cannot vouch for the path"]
+            f"path's cross-section at x = {x:.2f} m: the sensor cannot vouch for the path"]
 
 
 def _named_images(images) -> dict:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
@@ -81,9 +83,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     in_view : callable, optional
         ``in_view(points) -> (n,) bool or None``: which vehicle-frame points
         the sensor's field of view holds
-        (:meth:`bumperlab.sensors.base.Sensor.in_view`). If the far end of the
-        stop zone is not all in view, the decision is STOP
-        (:func:`~bumperlab.bumper.monitor.coverage_faults`).
+        (:meth:`bumperlab.sensors.base.Sensor.in_view`). If the path's
+        cross-section is not all in view at any distance between the stop
+        zone's end and the end of the view (:func:`_coverage_faults`), the
+        decision is STOP.
 
     Notes
     -----
@@ -132,8 +135,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                           slow_length_m=slow_length_m, front_x_m=front_x_m,
                                           floor_margin_m=floor_margin_m)
     if in_view is not None:
-        section = volume.far_section(floor_height_m=prior_height_m)
-        faults = coverage_faults(section, in_view(section))
+        faults = _coverage_faults(volume, in_view, prior_height_m, sensor_range_m)
         if faults:
             return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
     obstacles, plane, n_floor = split_floor(cloud, margin_m=floor_margin_m,
@@ -157,6 +159,35 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                   f"of the stop zone (S = {volume.stop_length_m:.2f} m): it "
                                   "cannot vouch for a clear path")
     return decision, obstacles
+
+
+#: Distances from the stop zone's end to the far end of the view at which
+#: :func:`_coverage_faults` looks for the path's whole cross-section.
+COVERAGE_STEPS = 8
+
+
+def _coverage_faults(volume: DetectionVolume, in_view, floor_height_m: float,
+                     sensor_range_m: float | None) -> list[str]:
+    """Faults unless the path's whole cross-section is in view somewhere ahead.
+
+    A forward-looking camera never sees the floor just in front of the truck;
+    what it must see is the whole cross-section of the path (width x height)
+    at some distance between the stop zone's end and the farther of the slow
+    zone's end and the sensor's range: an obstacle the truck drives towards
+    is then seen before it is in the stop zone. A slow truck's stop zone
+    ends so close that no camera sees all of its height there.
+    """
+    far = volume.slow_end_x_m
+    if sensor_range_m is not None and math.isfinite(sensor_range_m):
+        far = max(far, volume.front_x_m + float(sensor_range_m))
+    faults: list[str] = []
+    for x in np.linspace(volume.stop_end_x_m, max(far, volume.stop_end_x_m), COVERAGE_STEPS):
+        section = volume.far_section(x_m=x, floor_height_m=floor_height_m)
+        found = coverage_faults(section, in_view(section))
+        if not found:
+            return []
+        faults = faults or found       # report the nearest section's
+    return faults
 
 
 def _named_images(images) -> list:

@@ -119,17 +119,21 @@ class DetectionVolume:
         """x where the slow-down zone ends, metres."""
         return self.stop_end_x_m + self.slow_length_m
 
-    def far_section(self, *, floor_height_m: float = 0.0, n: int = 5) -> np.ndarray:
-        """Points spanning the stop zone's far end, where the sensor must see.
+    def far_section(self, *, x_m: float | None = None, floor_height_m: float = 0.0,
+                    n: int = 5) -> np.ndarray:
+        """Points spanning the volume's cross-section, where the sensor must see.
 
         A grid of ``n`` x ``n`` points across the path width and from the
-        floor margin to the vehicle height, at ``x = stop_end_x_m``: a sensor
-        that sees the far end of the stop zone sees every obstacle that enters
-        it as the truck drives on (the near part of the volume may lie below
-        its field of view, as the floor in front of any forward-looking camera).
+        floor margin to the vehicle height, at ``x = x_m`` (default the stop
+        zone's far end): a sensor that sees the whole cross-section there sees
+        every obstacle before it enters the stop zone as the truck drives on
+        (the near part of the volume may lie below its field of view, as the
+        floor in front of any forward-looking camera).
 
         Parameters
         ----------
+        x_m : float, optional
+            Where, vehicle frame, metres; default :attr:`stop_end_x_m`.
         floor_height_m : float
             Height of the floor in the vehicle frame, metres (the volume's
             heights are above the floor).
@@ -151,8 +155,8 @@ class DetectionVolume:
         y, z = np.meshgrid(np.linspace(self.center_y_m - half, self.center_y_m + half, n),
                            np.linspace(self.floor_margin_m, self.vehicle_height_m, n),
                            indexing="ij")
-        return np.column_stack([np.full(y.size, self.stop_end_x_m), y.ravel(),
-                                z.ravel() + float(floor_height_m)])
+        x = self.stop_end_x_m if x_m is None else float(x_m)
+        return np.column_stack([np.full(y.size, x), y.ravel(), z.ravel() + float(floor_height_m)])
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Zone code of every point.
