@@ -225,26 +225,33 @@ def test_smoothing_equals_opencvs_own_kernel_size(sigma):
                                                  borderType=cv2.BORDER_REPLICATE))
 
 
-@pytest.mark.parametrize("width", [64, 61])
-def test_orientation_gate_on_any_width(width):
+@pytest.mark.parametrize("shape", ["square", "across"])
+@pytest.mark.parametrize("width", [61, 64, 67])
+def test_orientation_gate_on_any_width(width, shape):
     rng = np.random.default_rng(width)
     img = cv2.GaussianBlur(rng.integers(0, 256, (45, width)).astype(np.uint8), (0, 0), 1.5)
-    em = edge_map(img)
+    # thresholds low enough for this blurred noise to have edges of both kinds
+    em = edge_map(img, canny_low=40.0, canny_high=120.0)
     angle = math.pi / 6
-    lr, ul = pair_masks(em, angle)
+    lr, ul = pair_masks(em, angle, dilation_shape=shape)
     gx, gy = sobel_gradients(em.image)
     fx, fy = gx.astype(float), gy.astype(float)
     jxx, jyy, jxy = fx * fx, fy * fy, fx * fy
     den = np.sqrt((jxx - jyy) ** 2 + 4 * jxy * jxy)
     with np.errstate(invalid="ignore", divide="ignore"):
         c2 = np.where(den == 0, 0.5, 0.5 * (1 + (jxx - jyy) / den))
-    k = np.ones((3, 3), np.uint8)
+    # square: the edge map's 3x3; across: a row for Left–Right, a column for Up–Left
+    k_lr = np.ones((3, 3) if shape == "square" else (1, 3), np.uint8)
+    k_ul = np.ones((3, 3) if shape == "square" else (3, 1), np.uint8)
     m = math.sin(angle) ** 2
-    lr_ref = cv2.dilate((em.edges & (c2 >= m)).astype(np.uint8), k) > 0
-    ul_ref = cv2.dilate((em.edges & (1 - c2 >= m)).astype(np.uint8), k) > 0
+    lr_ref = cv2.dilate((em.edges & (c2 >= m)).astype(np.uint8), k_lr) > 0
+    ul_ref = cv2.dilate((em.edges & (1 - c2 >= m)).astype(np.uint8), k_ul) > 0
     np.testing.assert_array_equal(lr, lr_ref)
     np.testing.assert_array_equal(ul, ul_ref)
     assert lr.any() and ul.any()
+    if shape == "across":   # a fifth or so fewer pixels than the square element
+        assert lr.sum() + ul.sum() < 0.9 * sum(m.sum() for m in pair_masks(em, angle,
+                                                                             dilation_shape="square"))
 
 
 def test_column_sums_are_bytes_where_they_fit():
@@ -293,3 +300,15 @@ def test_scratch_keeps_one_array_per_shape_when_shapes_alternate():
     assert scratch("test.alt", (5, 3), np.uint8) is b
     assert scratch("test.alt", (2, 2), np.uint8) is c
     assert scratch("test.alt", (3, 5), np.uint8) is not a
+
+
+def test_pair_masks_refuses_unknown_shapes_and_angles():
+    from bumperlab.errors import InputError
+
+    img = cv2.GaussianBlur(np.random.default_rng(1).integers(0, 256, (45, 64)).astype(np.uint8),
+                           (0, 0), 1.5)
+    em = edge_map(img, canny_low=40.0, canny_high=120.0)
+    with pytest.raises(InputError, match="dilation_shape"):
+        pair_masks(em, math.pi / 6, dilation_shape="round")
+    with pytest.raises(InputError, match="gate angle"):
+        pair_masks(em, math.pi / 3)

@@ -2,7 +2,8 @@
 
 Per image: Gaussian smoothing, 3x3 Sobel gradients (``cv2.Sobel``), a Canny
 edge map from those gradients (``cv2.Canny``'s gradient overload, so both
-share one Sobel), and a 3x3 dilation of the edges. Then a small-window cost
+share one Sobel), and a dilation of the edges (3x3; with both pairs, each
+pair's share across its edges only, :func:`pair_masks`). Then a small-window cost
 (census + Hamming, or the thesis' SAD) on the reference's dilated edge pixels
 only, under the three constraints of :mod:`~bumperlab.stereo.constraints`
 (epipolar range, uniqueness, left–right), with the window kernel of
@@ -50,12 +51,18 @@ rig items A–J.
     average 4 rays per pixel and Middlebury's images are area-downsampled.
     σ = 1 blurred thin items into the wall (Motorcycle bad2 0.088); σ = 0
     found a sixth fewer item points.
-``canny_low=40``, ``canny_high=120``
+``canny_low=50``, ``canny_high=145``
     On the L2 norm of the 3x3 Sobel (about 4x the grey step across an edge):
-    a 30-level step starts an edge, a 10-level one continues it, camera noise
+    a 36-level step starts an edge, a 12-level one continues it, camera noise
     (σ ≈ 1–3 grey levels) rarely does. 20/60 gave 1.6x the points on the rig
     scenes, mostly wall noise (bad share 0.54), for 3 % more item points and
-    twice the time.
+    twice the time. 40/120 (the earlier default) found the demo's items at 3
+    and 5 m alike (at 7 m within 0.03) with a sixth more edge pixels (about
+    1.5 ms a trinocular frame); Motorcycle bad2 0.066 at density 0.51
+    against 0.067 at 0.48 now. Beyond: ``canny_low`` 55 or 60 made a 24-point phantom in
+    one of the 12 empty scenes (the corridor's ceiling corners on the top
+    image rows), ``canny_high`` 150 lost items at 7 m (A 0.66 → 0.34,
+    B 1.00 → 0.84).
 ``uniqueness_ratio=0.2``
     Eq. 2.5's threshold (a fraction; OpenCV's 20 %): rejects repeated
     texture (brick, tiles) and edges along the search axis; 0.1 raised
@@ -64,10 +71,22 @@ rig items A–J.
     OpenCV's ``disp12MaxDiff``.
 ``dilation=3``
     The thesis' 3x3 structuring element.
-``orientation_gate=True``
+``orientation_gate=True``, ``gate_angle=π/4``
     With both pairs, each matches only the edge pixels whose orientation
     suits it (:func:`pair_masks`): a third less work, the same fused map up
-    to the small weight fusion gives the ill-posed pair there.
+    to the small weight fusion gives the ill-posed pair there. Split at 45°,
+    every edge pixel goes to one pair (``None``: fusion's
+    ``min_edge_angle``, 30°, sends the 30–60° diagonals to both, where
+    fusion cross-checks them): 8 % fewer pixels to match for the same demo
+    rates at 3 and 5 m.
+``dilation_shape="across"``
+    With the gate, each pair's edge pixels are dilated across the edges
+    they match only (1 x ``dilation`` for Left–Right's near-vertical edges,
+    ``dilation`` x 1 for Up–Left's): a square element adds, along an edge,
+    pixels its neighbours on the edge already cover, and at its ends
+    windows on no edge. A fifth fewer matched pixels; demo TPR unchanged at
+    3 m and within 0.04 at 5 m (F 0.91 → 0.87). Keeping one neighbour only
+    (the stronger side of the step) lost item C at 5 m (0.83 → 0.66).
 ``propagate=True``
     Pixels that uniqueness left undecided between two candidates take the
     one the decided pixels of their edge agree with, above and below the
@@ -81,6 +100,7 @@ rig items A–J.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import cv2
@@ -99,9 +119,12 @@ from bumperlab.stereo.types import DisparityMap, PairSet
 #: Defaults of :func:`sparse_edge` (the bumper's and the evaluation's).
 DEFAULTS = dict(block_size=5, cost="ad-census", census_window=5, census_pattern="sparse",
                 prefilter="none", uniqueness_ratio=0.2, lr_tolerance=1, subpixel=True,
-                smoothing_sigma=0.5, canny_low=40.0, canny_high=120.0, dilation=3,
-                orientation_gate=True, third_view_max=0.28, propagate=True)
+                smoothing_sigma=0.5, canny_low=50.0, canny_high=145.0, dilation=3,
+                orientation_gate=True, gate_angle=math.pi / 4, dilation_shape="across",
+                third_view_max=0.28, propagate=True)
 _EDGE_KEYS = ("smoothing_sigma", "canny_low", "canny_high", "dilation")
+#: Shapes of the pairs' dilation (:func:`pair_masks`).
+DILATION_SHAPES = ("square", "across")
 _MATCH_KEYS = ("block_size", "cost", "census_window", "census_pattern", "prefilter",
                "uniqueness_ratio", "lr_tolerance", "subpixel")
 
@@ -250,27 +273,50 @@ def split_options(options: dict, name: str = "sparse-edge") -> tuple[dict, dict]
 
 
 def pair_masks(edges: EdgeMap, min_edge_angle: float, *,
-               dilation: int = DEFAULTS["dilation"]) -> tuple[np.ndarray, np.ndarray]:
+               dilation: int = DEFAULTS["dilation"],
+               dilation_shape: str = DEFAULTS["dilation_shape"]) -> tuple[np.ndarray, np.ndarray]:
     """The orientation gate: which edge pixels each pair matches.
 
     Left–Right takes the Canny edge pixels whose edge lies at least
     ``min_edge_angle`` from horizontal, Up–Left those at least that far from
-    vertical (the rule fusion applies to single-pair values,
-    :mod:`~bumperlab.stereo.fusion`; diagonal edges go to both), judged by
-    the pixel's own Sobel gradient (strong on an edge pixel); each set is
-    then dilated like the edge map, so together they make up ``edges.mask``.
+    vertical (below π/4 the rule fusion applies to single-pair values,
+    :mod:`~bumperlab.stereo.fusion`, and diagonal edges go to both; at π/4
+    each pixel goes to one), judged by the pixel's own Sobel gradient
+    (strong on an edge pixel); each set is then dilated.
+
+    Parameters
+    ----------
+    edges : EdgeMap
+    min_edge_angle : float
+        Radians, in [0, π/4].
+    dilation : int
+        Side of the structuring element (1 = none).
+    dilation_shape : {"square", "across"}
+        ``"square"``: like the edge map (together the sets make up
+        ``edges.mask``); ``"across"``: across each pair's edges only, a row
+        of ``dilation`` pixels for Left–Right, a column for Up–Left.
 
     Returns
     -------
     lr_mask, ul_mask : (h, w) bool
     """
+    if dilation_shape not in DILATION_SHAPES:
+        raise InputError(f"sparse-edge: dilation_shape must be one of {', '.join(DILATION_SHAPES)}, "
+                         f"got {dilation_shape!r}")
+    if not 0 <= min_edge_angle <= math.pi / 4:
+        raise InputError(f"sparse-edge: the gate angle must be in [0, π/4] radians, got "
+                         f"{min_edge_angle}")
     lr = np.zeros(edges.edges.shape, np.uint8)
     ul = np.zeros(edges.edges.shape, np.uint8)
     orientation_gate(edges.gx, edges.gy, mask_words(edges.edges)[1], 0,
                      float(np.sin(min_edge_angle) ** 2), lr, ul)
     if dilation > 1:
-        k = np.ones((dilation, dilation), np.uint8)
-        lr, ul = cv2.dilate(lr, k), cv2.dilate(ul, k)
+        if dilation_shape == "across":
+            lr = cv2.dilate(lr, np.ones((1, dilation), np.uint8))
+            ul = cv2.dilate(ul, np.ones((dilation, 1), np.uint8))
+        else:
+            k = np.ones((dilation, dilation), np.uint8)
+            lr, ul = cv2.dilate(lr, k), cv2.dilate(ul, k)
     # the gate writes 0/1 and a dilation keeps them: already bool bytes
     return lr.view(bool), ul.view(bool)
 
@@ -319,11 +365,12 @@ def sparse_edge_views(left: np.ndarray, pairs: PairSet, *,
     """Both pairs of a trinocular set, Left prepared once.
 
     With both pairs and ``orientation_gate`` (default), each pair matches
-    only the edge pixels whose orientation suits it (:func:`pair_masks`):
-    the values fusion would drop or weigh by less than sin²(min_edge_angle)
-    are never computed. This saves a third of the matching and replaces the
-    formula's small contribution of the ill-posed pair on those edges by the
-    well-posed pair's value alone.
+    only the edge pixels whose orientation suits it (:func:`pair_masks`, at
+    ``gate_angle``, dilated by ``dilation_shape``): the values fusion would
+    drop or weigh by less than sin²(gate_angle) are never computed. This
+    saves a third of the matching and replaces the formula's small
+    contribution of the ill-posed pair on those edges by the well-posed
+    pair's value alone.
 
     Parameters
     ----------
@@ -331,7 +378,8 @@ def sparse_edge_views(left: np.ndarray, pairs: PairSet, *,
     pairs : PairSet
         The Right and/or Up targets with their ranges and calibration.
     min_edge_angle : float
-        Radians, the orientation gate's (and fusion's) tolerance.
+        Radians, fusion's tolerance: the orientation gate's when
+        ``gate_angle`` is None.
     **options
         Any of :data:`DEFAULTS`.
 
@@ -342,6 +390,8 @@ def sparse_edge_views(left: np.ndarray, pairs: PairSet, *,
         Left's Sobel derivatives (for the fusion's orientation).
     """
     gate = options.pop("orientation_gate", DEFAULTS["orientation_gate"])
+    gate_angle = options.pop("gate_angle", DEFAULTS["gate_angle"])
+    dilation_shape = options.pop("dilation_shape", DEFAULTS["dilation_shape"])
     third_max = options.pop("third_view_max", DEFAULTS["third_view_max"])
     propagate = options.pop("propagate", DEFAULTS["propagate"])
     e, m = split_options(options)
@@ -349,7 +399,8 @@ def sparse_edge_views(left: np.ndarray, pairs: PairSet, *,
     left_e = edge_map(left, **e)
     refs = {"right": left_e, "up": left_e}
     if gate and pairs.both:
-        lr_mask, ul_mask = pair_masks(left_e, min_edge_angle, dilation=e["dilation"])
+        lr_mask, ul_mask = pair_masks(left_e, min_edge_angle if gate_angle is None else gate_angle,
+                                      dilation=e["dilation"], dilation_shape=dilation_shape)
         refs = {"right": replace(left_e, mask=lr_mask), "up": replace(left_e, mask=ul_mask)}
     feat = dict(cost=m["cost"], census_window=m["census_window"],
                 census_pattern=m["census_pattern"], prefilter=m["prefilter"])
