@@ -212,3 +212,29 @@ def test_a_short_stop_zone_is_judged_where_the_camera_sees_the_whole_path(scene,
     assert d.decision is Decision.CLEAR
     d, _ = run(pc, vehicle_cfg=slow, in_view=camera, sensor_range_m=2.5)   # it never does
     assert d.decision is Decision.STOP and "x = 0.93 m" in d.reason
+
+
+def test_the_range_is_measured_from_the_sensor_to_the_stop_zones_end(scene, run):
+    rng = np.random.default_rng(44)
+    pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0), origin=(0.0, 0.0, 0.9))
+    # S ≈ 6.5 m from the front at x = 1 m: the zone ends 7.5 m from the sensor
+    d, _ = run(pc, sensor_range_m=7.0, front_x_m=1.0)
+    assert d.decision is Decision.SLOW and "cannot vouch" in d.reason
+    assert run(pc, sensor_range_m=8.0, front_x_m=1.0)[0].decision is Decision.CLEAR
+
+
+def test_the_cross_section_must_be_seen_within_the_range(scene, run):
+    # a camera 1.5 m up, tilted 18° down, ±21.5° vertically (the Kinect on the
+    # thesis' Paper III mount): its top ray rises 3.5°, so it sees the top of a
+    # 2 m path only from 8.2 m on; with a 4 m range it never does
+    rng = np.random.default_rng(45)
+    pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0), origin=(0.0, 0.0, 1.5))
+    top, bottom = np.tan(np.deg2rad(-18.0 + 21.5)), np.tan(np.deg2rad(18.0 + 21.5))
+
+    def camera(p):
+        dz = p[:, 2] - 1.5
+        return (dz <= top * p[:, 0]) & (dz >= -bottom * p[:, 0]) & (np.abs(p[:, 1]) <= p[:, 0])
+
+    assert run(pc, in_view=camera, sensor_range_m=10.0)[0].decision is Decision.CLEAR
+    d, _ = run(pc, in_view=camera, sensor_range_m=4.0)
+    assert d.decision is Decision.STOP and "field of view misses" in d.reason

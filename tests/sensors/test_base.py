@@ -43,4 +43,13 @@ def test_in_view_follows_the_mount():
     edge = 0.9 + 6.0 * np.tan(np.deg2rad(19.8))
     assert level.in_view(np.array([[6.0, 0.0, edge - 0.02], [6.0, 0.0, edge + 0.02]])).tolist() \
         == [True, False]
-    assert Lidar2D("lidar", Lidar2dConfig(kind="lidar2d")).in_view(ahead) is None
+    # a planar lidar vouches for the columns its scan plane crosses in its fan
+    from bumperlab.bumper.volume import DetectionVolume
+
+    section = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0,
+                              stop_length_m=6.0).far_section()
+    assert Lidar2D("lidar", Lidar2dConfig(kind="lidar2d")).in_view(section).all()
+    for turned in ({"yaw_deg": 180.0}, {"tilt_deg": -60.0}, {"mount_height_m": 2.5}):
+        assert not Lidar2D("lidar", Lidar2dConfig(kind="lidar2d", **turned)).in_view(section).any()
+    short = Lidar2D("lidar", Lidar2dConfig(kind="lidar2d", max_range_m=4.0))
+    assert not short.in_view(section).any()                  # 6 m is beyond its range

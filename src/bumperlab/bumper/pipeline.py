@@ -76,17 +76,18 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         the floor; default :data:`~bumperlab.bumper.monitor.MIN_3D_POINTS`,
         pass a small number for a planar lidar).
     sensor_range_m : float, optional
-        The farthest the sensor measures, metres. A sensor that cannot see to
-        the end of the stop zone cannot vouch for a clear path: its CLEAR
-        becomes SLOW (the truck must slow to a speed whose stopping distance
-        fits the sensor's range); so does an unknown (non-finite) range.
+        The farthest the sensor measures from its origin, metres. A sensor
+        that cannot see to the end of the stop zone (``front_x_m + S``)
+        cannot vouch for a clear path: its CLEAR becomes SLOW (the truck must
+        slow to a speed whose stopping distance fits the sensor's range); so
+        does an unknown (NaN) range.
     in_view : callable, optional
         ``in_view(points) -> (n,) bool or None``: which vehicle-frame points
         the sensor's field of view holds
         (:meth:`bumperlab.sensors.base.Sensor.in_view`). If the path's
         cross-section is not all in view at any distance between the stop
-        zone's end and the end of the view (:func:`_coverage_faults`), the
-        decision is STOP.
+        zone's end and the end of the sensor's range (:func:`_coverage_faults`),
+        the decision is STOP.
 
     Notes
     -----
@@ -134,8 +135,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     volume = DetectionVolume.from_vehicle(vehicle_cfg, stop_length_m=stop_length,
                                           slow_length_m=slow_length_m, front_x_m=front_x_m,
                                           floor_margin_m=floor_margin_m)
+    reach = _reach_x_m(origin, sensor_range_m)
+    if math.isnan(reach):
+        reach = -math.inf        # an unknown (NaN) range vouches for nothing
     if in_view is not None:
-        faults = _coverage_faults(volume, in_view, prior_height_m, sensor_range_m)
+        faults = _coverage_faults(volume, in_view, prior_height_m, reach)
         if faults:
             return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
     obstacles, plane, n_floor = split_floor(cloud, margin_m=floor_margin_m,
@@ -152,12 +156,13 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     levelled = PointCloud(level_points(obstacles.points, plane), origin)
     decision = decide(levelled, volume, min_cluster_points=min_cluster_points,
                       min_cluster_extent_m=min_cluster_extent_m, voxel_m=voxel_m)
-    if (decision.decision is Decision.CLEAR and sensor_range_m is not None
-            and not sensor_range_m >= volume.stop_length_m):   # a NaN range too
+    # the stop zone ends at front_x_m + S, measured from the sensor's origin
+    if decision.decision is Decision.CLEAR and reach < volume.stop_end_x_m:
         decision = BumperDecision(Decision.SLOW, None, 0,
                                   f"sensor range {sensor_range_m:.2f} m does not reach the end "
-                                  f"of the stop zone (S = {volume.stop_length_m:.2f} m): it "
-                                  "cannot vouch for a clear path")
+                                  f"of the stop zone (x = {volume.stop_end_x_m:.2f} m, "
+                                  f"S = {volume.stop_length_m:.2f} m): it cannot vouch for a "
+                                  "clear path")
     return decision, obstacles
 
 
@@ -166,22 +171,31 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
 COVERAGE_STEPS = 8
 
 
+def _reach_x_m(origin: np.ndarray, sensor_range_m: float | None) -> float:
+    """x up to which the sensor measures straight ahead: its origin plus its
+    range (inf when the range is unknown); NaN for a NaN range."""
+    if sensor_range_m is None:
+        return math.inf
+    return float(origin[0]) + float(sensor_range_m)
+
+
 def _coverage_faults(volume: DetectionVolume, in_view, floor_height_m: float,
-                     sensor_range_m: float | None) -> list[str]:
+                     reach_x_m: float) -> list[str]:
     """Faults unless the path's whole cross-section is in view somewhere ahead.
 
     A forward-looking camera never sees the floor just in front of the truck;
     what it must see is the whole cross-section of the path (width x height)
-    at some distance between the stop zone's end and the farther of the slow
-    zone's end and the sensor's range: an obstacle the truck drives towards
-    is then seen before it is in the stop zone. A slow truck's stop zone
-    ends so close that no camera sees all of its height there.
+    at some distance between the stop zone's end and the end of its range
+    (the slow zone's end when the range is unknown): an obstacle the truck
+    drives towards is then seen before it is in the stop zone. A slow truck's
+    stop zone ends so close that no camera sees all of its height there. A
+    sensor whose range ends before the stop zone is judged where its range
+    ends (its CLEAR then becomes SLOW, :func:`bumper_decision`).
     """
-    far = volume.slow_end_x_m
-    if sensor_range_m is not None and math.isfinite(sensor_range_m):
-        far = max(far, volume.front_x_m + float(sensor_range_m))
+    far = volume.slow_end_x_m if not math.isfinite(reach_x_m) else reach_x_m
+    near = min(volume.stop_end_x_m, far)
     faults: list[str] = []
-    for x in np.linspace(volume.stop_end_x_m, max(far, volume.stop_end_x_m), COVERAGE_STEPS):
+    for x in np.linspace(near, max(far, near), COVERAGE_STEPS):
         section = volume.far_section(x_m=x, floor_height_m=floor_height_m)
         found = coverage_faults(section, in_view(section))
         if not found:

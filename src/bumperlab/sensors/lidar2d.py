@@ -251,6 +251,44 @@ class Lidar2D(Sensor):
         """The scanner's range limit (8 m mode by default), metres."""
         return float(self.config.max_range_m)
 
+    def in_view(self, points: np.ndarray) -> np.ndarray:
+        """Which vehicle-frame points a planar scan vouches for, column by column.
+
+        A planar lidar sees only its scan plane, so it judges vertical
+        columns: the points sharing an (x, y) (the columns of
+        :meth:`~bumperlab.bumper.volume.DetectionVolume.far_section`) are in
+        view together when the plane crosses the column between their lowest
+        and highest point, inside the fan (``fov_deg``) and the range.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Vehicle frame, metres.
+
+        Returns
+        -------
+        (n,) bool
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        T = self.T_vehicle_sensor
+        normal, origin = T[:3, 2], T[:3, 3]
+        cols, inverse = np.unique(p[:, :2], axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        z_lo = np.full(len(cols), np.inf)
+        z_hi = np.full(len(cols), -np.inf)
+        np.minimum.at(z_lo, inverse, p[:, 2])
+        np.maximum.at(z_hi, inverse, p[:, 2])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # the height at which the plane n·(q − t) = 0 crosses each column
+            h = (normal @ origin - cols @ normal[:2]) / normal[2]
+        crossing = np.column_stack([cols, h]) - origin
+        local = crossing @ T[:3, :3]          # scan frame: x ahead, y left
+        bearing = np.arctan2(local[:, 1], local[:, 0])
+        seen = (np.isfinite(h) & (h >= z_lo) & (h <= z_hi)
+                & (np.abs(bearing) <= 0.5 * np.deg2rad(self.config.fov_deg))
+                & (np.linalg.norm(local, axis=1) <= self.max_range_m))
+        return seen[inverse]
+
     @property
     def angular_resolution(self) -> tuple[float, float]:
         """(step, step) in radians: one row of beams, spaced by the step."""
