@@ -259,15 +259,7 @@ class Lidar2D(Sensor):
         :meth:`~bumperlab.bumper.volume.DetectionVolume.far_section`) are in
         view together when the plane crosses the column between their lowest
         and highest point, inside the fan (``fov_deg``) and the range.
-
-        Parameters
-        ----------
-        points : (n, 3) float
-            Vehicle frame, metres.
-
-        Returns
-        -------
-        (n,) bool
+        Parameters and result as :meth:`bumperlab.sensors.base.Sensor.in_view`.
         """
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         T = self.T_vehicle_sensor
