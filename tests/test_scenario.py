@@ -83,10 +83,8 @@ BAD = {
                         "sensors[0]: resolution x rays_per_pixel make 1,073,741,824 rays"),
     "tof-rays": (_sensor("kind: tof, resolution: [4096, 4096], subrays: 256"),
                  "sensors[0]: resolution x subrays make"),
-    "lidar-step": (_sensor("kind: lidar2d, fov_deg: 360, resolution_deg: 1e-7"),
-                   "sensors[0].resolution_deg: must be greater than or equal to 0.001"),
-    "lidar-rays": (_sensor("kind: lidar2d, fov_deg: 360, resolution_deg: 0.001, subrays: 64"),
-                   "sensors[0]: fov_deg / resolution_deg x subrays make 23,040,000 rays"),
+    "lidar-step": (_sensor("kind: lidar2d, fov_deg: 360, resolution_deg: 0.001"),
+                   "sensors[0].resolution_deg: must be greater than or equal to 0.05"),
     # ranges whose minimum is not below their maximum; counts of the wrong form
     "kinect-range": (_sensor("kind: kinect, min_range_m: 9, max_range_m: 2"),
                      "sensors[0]: min_range_m must be below max_range_m"),
@@ -186,7 +184,7 @@ def test_validated_vehicle_always_builds_a_detection_volume():
 @pytest.mark.parametrize("sensor", [
     {"kind": "trinocular", "resolution": (4096, 4096), "rays_per_pixel": 1},
     {"kind": "tof", "resolution": (1024, 1024), "subrays": 16},
-    {"kind": "lidar2d", "fov_deg": 360.0, "resolution_deg": 0.001, "subrays": 16},
+    {"kind": "lidar2d", "fov_deg": 360.0, "resolution_deg": 0.05, "subrays": 64},
 ], ids=lambda s: s["kind"])
 def test_ray_cap_admits_the_largest_sensible_frames(sensor):
     from bumperlab.scenario import MAX_RAYS_PER_CAST

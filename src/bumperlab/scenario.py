@@ -235,8 +235,10 @@ class TofConfig(_SensorBase):
 class Lidar2dConfig(_SensorBase):
     kind: Literal["lidar2d"]
     fov_deg: Annotated[float, Field(gt=0, le=360)] = 180.0
-    # finer than a thousandth of a degree no scanner resolves (360 000 beams a turn)
-    resolution_deg: Annotated[float, Field(ge=0.001, le=5)] = 0.5
+    # no safety scanner steps finer than 0.1° (the LMS200: 0.25°); and the
+    # evaluation samples the rig on a lattice at this step in both directions
+    # (~5e5 beams over the rig at 3 m at 0.05°, 1e9 and gigabytes at 0.001°)
+    resolution_deg: Annotated[float, Field(ge=0.05, le=5)] = 0.5
     max_range_m: PositiveFloat = 8.0
     range_resolution_m: PositiveFloat = 0.001
     beam_divergence_deg: NonNegFloat | None = None
