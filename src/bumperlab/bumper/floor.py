@@ -192,6 +192,8 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
         Points within ``inlier_threshold_m`` of the returned plane; 0 when the
         prior was used as the fallback.
     """
+    if not math.isfinite(prior_height_m):
+        raise ValueError(f"prior_height_m must be finite, got {prior_height_m!r}")
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     max_tilt = np.deg2rad(max_tilt_deg)
     prior = prior_plane(prior_height_m)
@@ -273,40 +275,12 @@ def remove_floor(cloud: PointCloud, *, margin_m: float = FLOOR_MARGIN_M,
     >>> len(obstacles), bool(abs(plane[3]) < 0.01)
     (2, True)
     """
-    obstacles, plane, _ = split_floor(
-        cloud, margin_m=margin_m, prior_height_m=prior_height_m, rng=rng, iterations=iterations,
-        max_tilt_deg=max_tilt_deg, max_offset_m=max_offset_m,
-        inlier_threshold_m=inlier_threshold_m, min_floor_points=min_floor_points)
-    return obstacles, plane
-
-
-def split_floor(cloud: PointCloud, *, margin_m: float = FLOOR_MARGIN_M,
-                prior_height_m: float = 0.0, rng: np.random.Generator, **fit_options
-                ) -> tuple[PointCloud, np.ndarray, int]:
-    """:func:`remove_floor`, and the fit's number of floor points.
-
-    Parameters
-    ----------
-    cloud, margin_m, prior_height_m, rng
-        As in :func:`remove_floor`.
-    **fit_options
-        ``iterations``, ``max_tilt_deg``, ``max_offset_m``,
-        ``inlier_threshold_m``, ``min_floor_points`` of :func:`fit_floor`.
-
-    Returns
-    -------
-    obstacles : PointCloud
-    plane : (4,) float
-    n_inliers : int
-        0 when no floor was found near the prior and the prior plane was used
-        (:func:`fit_floor`).
-    """
     if margin_m < 0:
         raise ValueError(f"margin_m must be >= 0, got {margin_m!r}")
-    if not math.isfinite(prior_height_m):
-        raise ValueError(f"prior_height_m must be finite, got {prior_height_m!r}")
-    plane, n_inliers = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m,
-                                 **fit_options)
+    plane, _ = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m,
+                         iterations=iterations, max_tilt_deg=max_tilt_deg,
+                         max_offset_m=max_offset_m, inlier_threshold_m=inlier_threshold_m,
+                         min_floor_points=min_floor_points)
     above = height_above(cloud.points, plane) > margin_m
     # np.compress: the same rows as cloud.select(above), ~6x faster
-    return PointCloud(np.compress(above, cloud.points, axis=0), cloud.origin), plane, n_inliers
+    return PointCloud(np.compress(above, cloud.points, axis=0), cloud.origin), plane

@@ -8,7 +8,7 @@ import numpy as np
 
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
-from bumperlab.bumper.floor import FLOOR_MARGIN_M, height_above, level_points, split_floor
+from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above
 from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults, coverage_faults,
                                       image_faults, point_faults)
 from bumperlab.bumper.stopping import from_vehicle
@@ -142,18 +142,26 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         faults = _coverage_faults(volume, in_view, prior_height_m, reach)
         if faults:
             return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
-    obstacles, plane, n_floor = split_floor(cloud, margin_m=floor_margin_m,
-                                            prior_height_m=prior_height_m, rng=rng)
+    if floor_margin_m < 0:
+        raise ValueError(f"floor_margin_m must be >= 0, got {floor_margin_m!r}")
+    plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m)
+    # one pass of heights above the floor for the removal, the below-floor
+    # test and the levelled cloud (as remove_floor and level_points give them)
+    height = height_above(cloud.points, plane)
+    above = height > floor_margin_m
+    obstacles = PointCloud(np.compress(above, cloud.points, axis=0), origin)
     # the floor is the lowest surface in view: most of the points well below
     # the fitted plane (or, with no floor found, below the expected one), and
     # more than on it, is a floor that is not where the mount says
-    below = int(np.count_nonzero(height_above(cloud.points, plane) < -BELOW_FLOOR_M))
+    below = int(np.count_nonzero(height < -BELOW_FLOOR_M))
     if below >= BELOW_FLOOR_POINTS and below > n_floor and below > 0.5 * len(cloud):
         return stop_for_faults([
             f"implausible: {below} point(s) more than {BELOW_FLOOR_M:.2f} m below the floor "
             f"{'fitted' if n_floor else 'expected'} near {prior_height_m:.2f} m, "
             f"{n_floor} on it: is the mount calibrated?"]), PointCloud(np.zeros((0, 3)), origin)
-    levelled = PointCloud(level_points(obstacles.points, plane), origin)
+    levelled_points = obstacles.points.copy()
+    levelled_points[:, 2] = np.compress(above, height)
+    levelled = PointCloud(levelled_points, origin)
     decision = decide(levelled, volume, min_cluster_points=min_cluster_points,
                       min_cluster_extent_m=min_cluster_extent_m, voxel_m=voxel_m)
     # the stop zone ends at front_x_m + S, measured from the sensor's origin
