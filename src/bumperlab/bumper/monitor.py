@@ -16,6 +16,7 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
+from numba import njit
 
 from bumperlab.geometry import PointCloud
 
@@ -99,6 +100,23 @@ def image_faults(image: np.ndarray, *, name: str = "image", dark_level: float = 
     return faults
 
 
+@njit(cache=True)
+def _point_counts(p, origin, max_range2, z_lo, z_hi):
+    # one pass instead of five NumPy ones over the cloud (the bumper judges
+    # every frame's ~20 000 points): non-finite rows, rows beyond the range,
+    # rows outside the z limits (the last two among finite rows only)
+    bad = far = out_z = 0
+    for i in range(p.shape[0]):
+        x, y, z = p[i, 0], p[i, 1], p[i, 2]
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            bad += 1
+            continue
+        dx, dy, dz = x - origin[0], y - origin[1], z - origin[2]
+        far += dx * dx + dy * dy + dz * dz > max_range2
+        out_z += z < z_lo or z > z_hi
+    return bad, far, out_z
+
+
 def point_faults(points, *, origin=None, max_range_m: float = MAX_RANGE_M,
                  z_limits_m: tuple[float, float] = Z_LIMITS_M, min_points: int = 1) -> list[str]:
     """Faults of one point cloud, judged on its own.
@@ -137,17 +155,14 @@ def point_faults(points, *, origin=None, max_range_m: float = MAX_RANGE_M,
         return [f"implausible: sensor origin {origin.tolist()} not finite"]
     if len(p) < min_points:
         return [f"missing: {len(p)} point(s), at least {min_points} expected"]
-    finite = np.isfinite(p)
-    if not finite.all():
-        bad = np.count_nonzero(~finite.all(axis=1))
+    bad, far, out_z = _point_counts(np.ascontiguousarray(p, dtype=np.float64), origin,
+                                    float(max_range_m) ** 2, float(z_limits_m[0]),
+                                    float(z_limits_m[1]))
+    if bad:
         return [f"implausible: {bad} non-finite point(s) (NaN/inf)"]
     faults = []
-    d = p - origin
-    far = np.count_nonzero(np.einsum("ij,ij->i", d, d) > max_range_m ** 2)
     if far:
         faults.append(f"implausible: {far} point(s) beyond {max_range_m:g} m of the sensor")
-    z = p[:, 2]
-    out_z = np.count_nonzero((z < z_limits_m[0]) | (z > z_limits_m[1]))
     if out_z:
         faults.append(f"implausible: {out_z} point(s) with z outside "
                       f"[{z_limits_m[0]:g}, {z_limits_m[1]:g}] m")
