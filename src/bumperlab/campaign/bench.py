@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 
-def run_bench(*, repeats: int = 5) -> dict:
+def run_bench(*, repeats: int = 25) -> dict:
     """One trinocular frame against cv2.StereoBM, plus rendering and depth sensors.
+
+    ``repeats`` frames, each followed by one StereoBM pair, give the medians
+    (25: under a second in all, and a median a short slow spell of a shared
+    machine moves less than it moves one of 5).
 
     Returns
     -------
