@@ -17,6 +17,7 @@ from typing import Optional
 import typer
 
 from bumperlab.errors import InputError
+from bumperlab.io.atomic import discard_stages
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Virtual bumpers that see thin structures, and a uniform test of any "
@@ -48,6 +49,7 @@ def _guard(fn, *args, **kwargs):
         typer.echo(f"bumperlab: error: {exc}", err=True)
         raise typer.Exit(2) from None
     except KeyboardInterrupt:
+        discard_stages()
         typer.echo("bumperlab: interrupted; nothing written", err=True)
         raise typer.Exit(130) from None
     except Exception as exc:  # an internal fault: say so, one line, exit 1
@@ -196,6 +198,7 @@ def main():  # console-script entry point
         # click reports usage errors with exit 2 already; keep its codes
         raise exc
     except _Terminated:
+        discard_stages()
         typer.echo("bumperlab: terminated; nothing written", err=True)
         raise SystemExit(128 + signal.SIGTERM) from None
 

@@ -253,3 +253,15 @@ def test_read_grey_converts_colour(tmp_path):
     bgr[..., 1] = 200
     cv2.imwrite(str(tmp_path / "c.png"), bgr)
     assert read_grey(tmp_path / "c.png").tolist() == cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY).tolist()
+
+
+def test_discard_stages_removes_a_stage_an_interrupt_left(tmp_path):
+    # an interrupt between the stage's creation and the caller's `with` is not
+    # seen by staged_output; the CLI's interrupt path removes what is left
+    from bumperlab.io.atomic import discard_stages, staged_output
+
+    gen = staged_output(tmp_path / "out")
+    stage = gen.__enter__()
+    assert stage.is_dir() and stage.name.endswith(".partial")
+    discard_stages()
+    assert not stage.exists() and sorted(p.name for p in tmp_path.iterdir()) == []

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import shutil
 import tempfile
 from contextlib import contextmanager
@@ -53,6 +54,23 @@ def json_dumps(obj) -> str:
 OUTPUT_MARKER = ".bumperlab-output"
 
 
+#: Stage folders of this process not yet removed or moved into place.
+_STAGES: set[Path] = set()
+
+
+def discard_stages() -> None:
+    """Remove the stage folders this process left (after an interrupt).
+
+    :func:`staged_output` removes its stage on any exception it sees; a
+    signal that lands just before or after its ``try`` (SIGTERM while the
+    folder is being made) is not one it sees. The CLI calls this when it
+    exits on an interrupt.
+    """
+    for stage in list(_STAGES):
+        shutil.rmtree(stage, ignore_errors=True)
+        _STAGES.discard(stage)
+
+
 @contextmanager
 def staged_output(out_dir: str | Path):
     """Yield a temporary folder; on success it replaces ``out_dir`` whole.
@@ -71,15 +89,28 @@ def staged_output(out_dir: str | Path):
     """
     out_dir = Path(out_dir).resolve()
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial",
-                                  dir=out_dir.parent))
+    # the name is chosen and registered before the folder exists, so that an
+    # interrupt that lands while it is made, or between the generator and the
+    # caller's `with`, still finds it (:func:`discard_stages`)
+    stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
+    _STAGES.add(stage)
     try:
+        while True:
+            try:
+                stage.mkdir(mode=0o700)
+                break
+            except FileExistsError:
+                _STAGES.discard(stage)
+                stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
+                _STAGES.add(stage)
         yield stage
         (stage / OUTPUT_MARKER).write_text("written by bumperlab; replaced whole by the next run\n")
         os.chmod(stage, 0o777 & ~_umask())
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
+        _STAGES.discard(stage)
         raise
+    _STAGES.discard(stage)    # from here on the stage becomes the output
     old = None
     if out_dir.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old",
