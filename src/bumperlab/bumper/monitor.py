@@ -329,10 +329,8 @@ class FaultMonitor:
 
         Parameters
         ----------
-        frame_timestamp_s : float or None
-            Capture time of the frame, seconds.
-        now_s : float
-            Time of the check, same clock, seconds.
+        frame_timestamp_s, now_s : float
+            As in :func:`age_faults` (the timestamp may be None: missing).
         images : mapping of name to (h, w) array, or a capture, an array, a sequence, optional
         points : PointCloud or (n, 3) float, optional
 
