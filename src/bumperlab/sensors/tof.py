@@ -64,7 +64,26 @@ leaves the rates as without scattering (A 1.00 / 0.97 at 3 / 5 m, D
 hide the thin items. Whether the thesis' camera saw its reflector that
 brightly (its LEDs sit a few centimetres off the lens' axis, where the
 sheeting's gain already falls with the observation angle) is not published; the default stays the ideal optics,
-and the effect is there to study.
+and the effect is there to study. A weaker strip does not give the thesis'
+pattern either: with the strip's gain scaled to 0.1, 0.25 and 0.5 of the
+default, the demo's 3 m rates of D and E fall (0.56 → 0.16 → 0 for D) while
+their FPRs rise to 0.3–0.5 and A falls (0.93 → 0.66 → 0.58), and the hanging
+cable F stays at 0.72: it hangs in the front plane, at the reflector's own
+distance, where the haze's phase is the cable's.
+
+Thin items
+----------
+With this geometry the camera sees the thesis' thin items (the demo: D, E,
+F at 3 m 0.66 / 0.71 / 0.69), where the thesis' SR3000 did not (0.07 / 0 /
+0). Measured causes: a 25 mm bar at 4 m covers 1.3 pixels, a 13 mm cable at
+3 m 0.9; their pixels mix the bar with what lies behind it, and the demo's
+backgrounds lie far behind the rig (a wall at 12 m or more returns 1/r² of
+the light), so the mixed distance stays within a few centimetres to a
+few decimetres of the bar. The 40 x 100 mm tine E covers 2.6 rows at 4.5 m
+and survives the median. Neither a higher amplitude threshold nor more noise
+removes them without removing the black standard pieces: a threshold that
+drops D at 3 m (2e-3) drops every black item at 5 m, the lying cylinder
+included, and the bumper then said CLEAR with the rig in the path.
 
 :data:`LENS_BLUR_PX` (0.5 px) has no published basis that was found: no
 SR3000 cross-talk figure was found, and the fitted SR3000 kernel list above
