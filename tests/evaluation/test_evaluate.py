@@ -186,7 +186,11 @@ def _noisy(cloud, seed=4):
     rng = np.random.default_rng(seed)
     p = cloud.points + rng.normal(0.0, 0.01, cloud.points.shape)
     p = p[rng.random(len(p)) < 0.5]
-    clutter = rng.uniform([2.2, -1.1, 0.0], [3.4, 1.1, 2.0], size=(60_000, 3))
+    # the clutter box starts on a cell face (x = 15 cells): cells half in it
+    # hold about as many points as a thin item's free-space threshold, and a
+    # 2 mm shift moves that threshold by a third (the 25 mm bar G spans 3 or 4
+    # samples of 8.4 mm), which would test the clutter's edge, not the shift
+    clutter = rng.uniform([2.25, -1.1, 0.0], [3.4, 1.1, 2.0], size=(60_000, 3))
     return PointCloud(np.vstack([p, clutter]), ORIGIN)
 
 
@@ -264,3 +268,26 @@ def test_bad_arguments_are_refused(truth, oracle):
     with pytest.raises(InputError, match="PointCloud"):
         evaluate_sensor(oracle.points, truth, angular_resolution=RES, settings=Evaluation(),
                         rng=np.random.default_rng(0))
+
+
+def test_a_ghost_in_front_of_a_thin_item_is_as_false_as_one_in_front_of_a_big_one(run, truth):
+    """Positives and negatives are judged against the same maximum: a sensor
+    that returns 30 % of every item's samples and, as densely, a ghost copy of
+    them 0.5 m nearer gets the same false positive rate for the cable F and
+    the bar G as for the cylinders and the plate (judged against a full
+    face-on cell, the thin items' ghosts used to give FPR 0)."""
+    surf = visible_surface(truth.rig.items, ORIGIN, angular_resolution=RES)
+    keep = np.random.default_rng(3).random(len(surf.points)) < 0.3
+    real = surf.points[keep]
+    r = np.linalg.norm(real - ORIGIN, axis=1, keepdims=True)
+    ghost = ORIGIN + (real - ORIGIN) * (r - 0.5) / r
+    ev = run(PointCloud(np.vstack([real, ghost]), ORIGIN), seed=1)
+    fpr = {name: row["fpr"] for name, row in ev.objects.items()}
+    assert all(row["tpr"] == 1.0 for row in ev.objects.values())
+    big = np.mean([fpr[name] for name in ("A", "B", "C")])
+    assert big > 0.1
+    for name in ("F", "G"):
+        assert abs(fpr[name] - big) < 0.1, (name, fpr)
+    # without the ghost, no false positives at all
+    clean = run(PointCloud(real, ORIGIN), seed=1)
+    assert all(row["fpr"] == 0.0 for row in clean.objects.values())

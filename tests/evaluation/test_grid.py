@@ -167,3 +167,16 @@ def test_occupied_near_probes_every_cell_of_the_box():
                                   [True, True, True])
     with pytest.raises(InputError, match="tolerance"):
         grid.occupied_near(q, np.full(3, -0.01))
+
+
+def test_occupied_against_judges_each_query_by_the_maximum_it_is_given():
+    """Ten points in one cell: occupied against a maximum of 100 (0.1 of it),
+    not against 101; an empty cell never, whatever its maximum."""
+    pts = np.full((10, 3), 3.01)
+    grid = OccupancyGrid.from_cloud(PointCloud(pts, np.zeros(3)),
+                                    angular_resolution=(0.002, 0.002))
+    query = np.array([[3.02, 3.02, 3.02], [3.02, 3.02, 3.02], [5.0, 5.0, 5.0]])
+    assert grid.occupied_against(query, np.array([100.0, 101.0, 1.0])).tolist() == [
+        True, False, False]
+    with pytest.raises(InputError, match="n_max"):
+        grid.occupied_against(query, np.ones(2))

@@ -231,3 +231,16 @@ def test_sampling_steps_follow_the_lattice_on_the_surface():
     tps = _tps((plate, wire))
     assert (tps.positive_tolerance >= 0.01).all()      # at least the truth's 1 cm
     assert (tps.positive_tolerance <= 0.15).all()
+
+
+def test_each_negative_names_the_visible_sample_whose_beam_made_it(truth):
+    tps = _tps(truth.rig.items)
+    src = tps.surface.points[tps.negative_source]
+    assert len(tps.negative_source) == len(tps.negatives) > 100
+    u = np.linalg.norm(src - tps.negatives, axis=1)
+    assert ((u >= 0.3 - 1e-9) & (u <= 1.0 + 1e-9)).all()     # 0.3-1 m nearer ...
+    np.testing.assert_allclose(np.cross(tps.negatives - ORIGIN, src - ORIGIN), 0.0,
+                               atol=1e-9)                    # ... on the same beam
+    # and from the item the negative is counted for
+    names = np.array(tps.surface.names)[tps.surface.item[tps.negative_source]]
+    assert (names == np.array(tps.names)[tps.negative_item]).all()

@@ -15,7 +15,8 @@ Steps (SPEC §7, thesis 3.2.2):
 4. Match the sensor's points to the items within ``match_radius_m``
    (:mod:`~bumperlab.evaluation.matching`).
 5. Classify the test points: a negative by the sensor's whole model at the
-   point (Fp / Tn); an item's positives by the model of the sensor's points
+   point, against the same maximum as its item's positives (Fp / Tn,
+   :func:`_judge_negatives`); an item's positives by the model of the sensor's points
    matched to that item, capped by that item's own ground-truth samples, over
    each positive's tolerance box (Tp / Fn; the box is a sampling step or the
    ground truth's 1 cm, :mod:`~bumperlab.evaluation.testpoints`). Then TPR
@@ -44,11 +45,12 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from bumperlab.errors import InputError
 from bumperlab.evaluation.base import (SpatialModel, check_angular_resolution, check_origin,
                                        check_points)
-from bumperlab.evaluation.grid import OccupancyGrid
+from bumperlab.evaluation.grid import OccupancyGrid, cell_centers, cell_keys, max_points
 from bumperlab.evaluation.matching import match_points
 from bumperlab.evaluation.ndt import NDTMap
 from bumperlab.evaluation.rates import confusion
@@ -203,6 +205,42 @@ def _judge_positives(points: np.ndarray, origin: np.ndarray, point_item: np.ndar
     return out
 
 
+def _judge_negatives(model: SpatialModel, surf, tps: TestPoints, *, angular_resolution,
+                     settings: Evaluation) -> np.ndarray:
+    """Fp (True) or Tn per negative test point: the whole cloud's model there.
+
+    With the occupancy grid, a negative is judged against the maximum its
+    item's positives are judged against: what the item returns in a cell,
+    counted as its own ground-truth samples in a cell-sized cube centred on
+    the sample whose beam made the negative (centred, so that where the grid's
+    faces cut the item does not change it), scaled to the negative's distance
+    (the same surface nearer the sensor returns ``(r_item/r_negative)²``
+    times as many points) and capped by the cell's face-on count. Judged
+    against the face-on count alone, a free cell would need a tenth of a
+    full cell (tens of points) to be a false positive while a thin item's
+    cell is occupied with one or two: a ghost copy of a cable half a metre in
+    front of it would count as found and never as false.
+    """
+    neg = tps.negatives
+    if not isinstance(model, OccupancyGrid) or tps.negative_source is None or not len(neg):
+        return model.occupied(neg)
+    cell = settings.cell_m
+    source = surf.points[tps.negative_source]
+    n_item = np.zeros(len(neg))
+    for k, name in enumerate(tps.names):     # loop over evaluated items (about ten)
+        mine = np.flatnonzero(tps.negative_item == k)
+        own = surf.points[surf.item == surf.names.index(name)]
+        if len(mine) and len(own):
+            n_item[mine] = cKDTree(own).query_ball_point(source[mine], cell / 2, p=np.inf,
+                                                         return_length=True)
+    r_item = np.linalg.norm(source - surf.origin, axis=1)
+    r_neg = np.maximum(np.linalg.norm(neg - surf.origin, axis=1), cell)
+    face = max_points(cell_centers(cell_keys(neg, cell), cell), surf.origin, cell_m=cell,
+                      angular_resolution=angular_resolution)
+    cap = np.minimum(face, np.maximum(n_item, 1.0) * (r_item / r_neg) ** 2)
+    return model.occupied_against(neg, cap)
+
+
 def evaluate_sensor(cloud: PointCloud, truth, *, angular_resolution: tuple[float, float],
                     settings: Evaluation, rng: np.random.Generator) -> SensorEvaluation:
     """Rates per rig item and point matching of one sensor's cloud.
@@ -256,7 +294,8 @@ def evaluate_sensor(cloud: PointCloud, truth, *, angular_resolution: tuple[float
     match = match_points(points, items, radius_m=settings.match_radius_m)
     pos_occ = _judge_positives(points, cloud.origin, match.item, surf, tps,
                                angular_resolution=angular_resolution, settings=settings)
-    neg_occ = model.occupied(tps.negatives)
+    neg_occ = _judge_negatives(model, surf, tps, angular_resolution=angular_resolution,
+                               settings=settings)
     rows = confusion(tps.names, tps.positive_item, pos_occ, tps.negative_item, neg_occ)
     matched = match.matched_points()
     n_pos, n_neg = tps.n_positive(), tps.n_negative()

@@ -26,7 +26,11 @@ Cells holding visible ground-truth surface
 
 Any other cell (free space, background the ground truth does not model)
     Nothing bounds the surface in it, so the cell may be filled: ``N_max`` is
-    the face-on count ``N_face``. A cell of edge ``c`` whose centre lies at
+    the face-on count ``N_face``. (The evaluator judges a negative test point
+    against its own item's count instead, scaled to the negative's distance,
+    :meth:`OccupancyGrid.occupied_against` and
+    ``bumperlab.evaluation.evaluate._judge_negatives``, so that an item's
+    positives and negatives are held to the same maximum.) A cell of edge ``c`` whose centre lies at
     distance ``r`` from the sensor origin, seen face-on (the line of sight
     along one of the cell's axes), shows a ``c`` x ``c`` square that subtends
     ``c/r`` x ``c/r`` radians, so at most::
@@ -392,6 +396,28 @@ class OccupancyGrid(SpatialModel):
         pos, found = lookup(self.keys, cell_keys(check_points(points, "query points"),
                                                  self.cell_m))
         return np.where(found, self.counts[pos] if len(self.keys) else 0, 0)
+
+    def occupied_against(self, points: np.ndarray, n_max: np.ndarray) -> np.ndarray:
+        """(n,) bool: each query point's cell judged against a given maximum.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Query points, world frame, metres.
+        n_max : (n,) float
+            The maximum possible number of points to judge each query's cell
+            by (instead of the cell's own :attr:`n_max`).
+
+        Returns
+        -------
+        occupied : (n,) bool
+            ``count >= 1`` and ``count >= occupied_fraction · n_max``.
+        """
+        counts = self.count(points)
+        n_max = np.asarray(n_max, float).reshape(-1)
+        if n_max.shape != counts.shape:
+            raise InputError(f"n_max: expected {counts.shape[0]} values, got {n_max.shape[0]}")
+        return (counts >= 1) & (counts >= self.occupied_fraction * n_max)
 
     def occupied(self, points: np.ndarray) -> np.ndarray:
         """(n,) bool: whether each query point's cell is occupied."""

@@ -152,6 +152,10 @@ class TestPoints:
         the same surface. A positive is a Tp when the sensor's model is
         occupied anywhere in that box
         (:meth:`~bumperlab.evaluation.base.SpatialModel.occupied_near`).
+    negative_source : (q,) int
+        Per negative, the index into ``surface.points`` of the visible
+        sample whose beam made it (the item's surface the negative stands
+        in front of).
     """
 
     __test__ = False   # not a pytest test class
@@ -164,6 +168,7 @@ class TestPoints:
     n_visible: np.ndarray = field(repr=False)
     surface: VisibleSurface = field(repr=False)
     positive_tolerance: np.ndarray = field(default=None, repr=False)
+    negative_source: np.ndarray = field(default=None, repr=False)
 
     def n_positive(self) -> np.ndarray:
         """(len(names),) int positive test points per item."""
@@ -533,4 +538,5 @@ def generate_test_points(items: Sequence, origin: np.ndarray, *,
                       positive_item=label[on_item], negatives=neg[free],
                       negative_item=label[src][free],
                       n_visible=np.bincount(label[on_item], minlength=len(names)),
-                      surface=surf, positive_tolerance=steps[on_item])
+                      surface=surf, positive_tolerance=steps[on_item],
+                      negative_source=src[free])
