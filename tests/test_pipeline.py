@@ -163,3 +163,110 @@ def test_a_sensor_that_does_not_see_the_path_stops(mount):
     _, outputs = pipeline.simulate_and_detect(sc)
     d = outputs["tof"].decision
     assert d.decision is Decision.STOP and "field of view misses 25 of 25" in d.reason
+
+
+def _in_frame(T, points):
+    """(n, 3) world points in the frame of the 4x4 pose T."""
+    T = np.asarray(T, float)
+    return (np.asarray(points, float) - T[:3, 3]) @ T[:3, :3]
+
+
+def test_ground_truth_items_have_shape_dimensions_and_pose(tmp_path):
+    import trimesh
+
+    from bumperlab.rig.catalogue import build_rig
+    from bumperlab.rig.primitives import Box, Cylinder, Tube
+
+    sc = tmp_path / "gt.yaml"
+    sc.write_text("version: 1\nname: gt\nrig: {model: paper4, distance_m: 4.0, yaw_deg: 30, "
+                  "lateral_m: 0.3}\nsensors: [{kind: lidar2d}]\n")
+    _cli("render", sc, "--out", tmp_path / "o")
+    gt = json.loads((tmp_path / "o" / "ground_truth.json").read_text())
+    rig = build_rig("paper4", distance_m=4.0, lateral_m=0.3, yaw_rad=np.deg2rad(30.0))
+    assert [it["name"] for it in gt["items"]] == [it.name for it in rig.items]
+    shapes = {}
+    for entry, item in zip(gt["items"], rig.items):
+        # the keys that were there are kept as they were
+        assert {k: entry[k] for k in ("description", "surface", "evaluated", "parts")} == \
+            json.loads(json.dumps({k: v for k, v in item.to_dict().items() if k != "name"}))
+        T = np.array(entry["pose"])
+        assert T.shape == (4, 4) and T[3].tolist() == [0, 0, 0, 1]
+        assert np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3)) and np.isclose(np.linalg.det(T[:3, :3]), 1)
+        part = item.parts[0]
+        shapes[entry["name"]] = entry["shape"]
+        if entry["shape"] == "box":
+            assert isinstance(part, Box) and len(item.parts) == 1
+            assert np.allclose(T, np.asarray(part.pose)) and entry["dimensions"]["size"] == list(part.size)
+        elif entry["shape"] == "cylinder":
+            assert isinstance(part, Cylinder) and len(item.parts) == 1
+            assert np.allclose(T[:3, 3], part.center)
+            assert np.allclose(T[:3, 2], np.asarray(part.axis) / np.linalg.norm(part.axis))
+            assert entry["dimensions"] == {"radius": part.radius, "length": part.length}
+        else:
+            assert entry["shape"] == ("tube" if isinstance(part, Tube) else "compound")
+            assert entry["shape"] != "compound" or len(item.parts) > 1
+            # oriented as the rig; the item's mesh fills the box of `size` about the origin
+            assert np.allclose(T[:3, :3], np.asarray(rig.T_world_rig)[:3, :3])
+            local = _in_frame(T, trimesh.util.concatenate([p.to_mesh() for p in item.parts]).vertices)
+            half = np.array(entry["dimensions"]["size"]) / 2
+            reach = np.abs(local).max(axis=0)
+            # (a tube's mitred bends may stand out of its box by a few µm)
+            assert np.all(reach <= half + 1e-5)
+            if entry["shape"] == "compound":  # bars: the box is exact
+                assert np.allclose(reach, half, atol=1e-9)
+            else:  # a tube's box is its centre line's, grown by its radius (flat ends)
+                r = entry["dimensions"]["radius"]
+                assert np.all(reach >= half - r - 1e-9) and np.isclose(reach.min(), r, rtol=0.05)
+    assert shapes["A"] == shapes["B"] == "cylinder" and shapes["C"] == "box"
+    assert shapes["F"] == shapes["J"] == "tube" and shapes["frame"] == "compound"
+    # the cable's centre line: as long as its mesh between its ends
+    F = next(e for e in gt["items"] if e["name"] == "F")
+    path = np.array(F["parts"][0]["path"])
+    assert np.isclose(F["dimensions"]["length"], np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    assert F["dimensions"]["length"] > np.linalg.norm(path[-1] - path[0]) > 0.5
+    # the resolved scenario names the sensor as its folder is named
+    import yaml
+
+    resolved = yaml.safe_load((tmp_path / "o" / "scenario.resolved.yaml").read_text())
+    assert [s["name"] for s in resolved["sensors"]] == ["lidar2d"]
+    assert (tmp_path / "o" / "lidar2d" / "scan.csv").exists()
+
+
+def test_run_writes_each_sensors_effective_name(tmp_path):
+    import yaml
+
+    sc = tmp_path / "n.yaml"
+    sc.write_text("version: 1\nname: n\nrig: {distance_m: 3.0}\n"
+                  "sensors: [{kind: lidar2d}, {kind: lidar2d, name: low, height_m: 0.15}]\n")
+    _cli("run", sc, "--out", tmp_path / "o")
+    resolved = yaml.safe_load((tmp_path / "o" / "scenario.resolved.yaml").read_text())
+    assert [(s["name"], s["height_m"]) for s in resolved["sensors"]] == [("lidar2d", None),
+                                                                          ("low", 0.15)]
+    res = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert list(res["sensors"]) == ["lidar2d", "low"]
+    # the resolved file is a scenario that validates again
+    from bumperlab.scenario import load_scenario
+
+    load_scenario(tmp_path / "o" / "scenario.resolved.yaml")
+
+
+@pytest.mark.parametrize("errno_, reason", [
+    (13, "permission denied in {parent}"),
+    (30, "{parent} is on a read-only file system"),
+    (2, "{parent} is not writable (No such file or directory)"),
+])
+def test_check_out_dir_names_why_no_folder_can_be_made(tmp_path, monkeypatch, errno_, reason):
+    import os
+    import tempfile
+
+    from bumperlab.errors import InputError
+
+    def refuse(*args, **kwargs):
+        raise OSError(errno_, os.strerror(errno_))
+
+    monkeypatch.setattr(tempfile, "mkdtemp", refuse)
+    out = tmp_path / "new" / "out"
+    with pytest.raises(InputError) as exc:
+        pipeline.check_out_dir(out)
+    assert str(exc.value) == f"{out}: --out cannot be written: " + reason.format(parent=tmp_path)
+    assert list(tmp_path.iterdir()) == []

@@ -200,3 +200,90 @@ def test_lidar_beam_count_is_the_scans():
     for fov, step in ((180.0, 0.5), (360.0, 0.25), (100.0, 1.0)):
         cfg = Lidar2dConfig(kind="lidar2d", fov_deg=fov, resolution_deg=step)
         assert len(make_sensor("l", cfg).angles) == cfg.n_beams
+
+
+#: CONTRACT's example scenario, its one comment made keys: every key it names
+#: must validate as it is spelled there.
+CONTRACT_EXAMPLE = """\
+version: 1
+name: workshop-5m
+seed: 3
+environment:
+  preset: workshop
+  wall_texture: brick
+  floor_texture: concrete
+  illumination: 1.0
+  daylight: false
+rig:
+  model: paper4
+  distance_m: 5.0
+  lateral_m: 0.0
+  yaw_deg: 0.0
+  surface: black
+sensors:
+  - kind: trinocular
+    name: trino
+    method: sparse-edge
+    pairs: both
+    baseline_m: 0.25
+    resolution: [320, 240]
+    height_m: 1.25
+    tilt_deg: 2.0
+  - kind: kinect
+  - kind: tof
+  - kind: lidar2d
+ground_truth: lidar
+evaluation:
+  model: grid
+  cell_m: 0.15
+  occupied_fraction: 0.1
+  match_radius_m: 0.25
+vehicle:
+  speed_mps: 2.78
+  braking_distance_m: 5.0
+  width_m: 1.0
+  height_m: 2.0
+"""
+
+
+def test_contract_example_validates_as_spelled(tmp_path):
+    sc = load_scenario(_write(tmp_path, CONTRACT_EXAMPLE))
+    t = sc.sensors[0]
+    assert (t.name, t.baseline_m, t.resolution, t.mount_height_m, t.tilt_deg) == \
+        ("trino", 0.25, (320, 240), 1.25, 2.0)
+    assert sc.vehicle.height_m == 2.0 and sc.environment.wall_texture == "brick"
+    # CONTRACT's `height_m` is the mount the sensor is built at
+    from bumperlab.sensors import make_sensor
+
+    T = make_sensor("trino", t).T_vehicle_sensor
+    assert abs(float(T[2, 3]) - 1.25) < 1e-9
+
+
+def test_sensor_height_key_spellings(tmp_path):
+    for key in ("height_m", "mount_height_m"):
+        sc = parse_scenario({"version": 1, "name": "t", "sensors": [{"kind": "tof", key: 1.5}]})
+        assert sc.sensors[0].mount_height_m == 1.5
+        assert resolved_dict(sc)["sensors"][0]["height_m"] == 1.5
+        assert "mount_height_m" not in resolved_dict(sc)["sensors"][0]
+    p = _write(tmp_path, _sensor("kind: tof, height_m: 1.0, mount_height_m: 1.0"))
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(p)
+    assert str(exc.value) == (f"{p}: sensors[0]: height_m and mount_height_m are one key (the "
+                              "mount's height above the floor, metres) given twice; give "
+                              "height_m only")
+    p = _write(tmp_path, _sensor("kind: tof, height_m: 6"))
+    with pytest.raises(ScenarioError, match=r"sensors\[0\]\.height_m: must be less than or "
+                                            r"equal to 5 \(got 6\)"):
+        load_scenario(p)
+
+
+def test_resolved_names_every_sensor_and_reads_back_the_same():
+    sc = parse_scenario({"version": 1, "name": "t",
+                         "sensors": [{"kind": "trinocular"}, {"kind": "tof", "name": "front"},
+                                     {"kind": "lidar2d", "height_m": 0.3}]})
+    d = resolved_dict(sc)
+    assert [s["name"] for s in d["sensors"]] == ["trinocular", "front", "lidar2d"]
+    again = parse_scenario(d)
+    assert resolved_dict(again) == d
+    assert [again.sensor_name(i) for i in range(3)] == ["trinocular", "front", "lidar2d"]
+    assert again.sensors[2].mount_height_m == 0.3

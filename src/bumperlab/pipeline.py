@@ -191,13 +191,84 @@ def write_captures(stage: Path, sim: SimulatedScene, outputs: dict) -> None:
     write_ground_truth_files(stage, sim)
 
 
+def ground_truth_item(item, T_world_rig) -> dict:
+    """One rig item as ``ground_truth.json`` lists it (CONTRACT: name, shape,
+    dimensions, pose).
+
+    Parameters
+    ----------
+    item : bumperlab.rig.items.RigItem
+        The item, its parts in the world frame.
+    T_world_rig : (4, 4) array_like
+        The rig's pose; orients the frame of a tube or of an item of several
+        parts.
+
+    Returns
+    -------
+    dict
+        ``name``; ``shape``: the part's (``box``, ``cylinder``, ``tube``) or
+        ``compound`` for an item of several parts; ``pose``: ``T_world_item``,
+        a 4x4 homogeneous transform as nested lists (rows), world frame;
+        ``dimensions`` in that frame, metres:
+
+        - box: the box's own pose; ``size``, its edges along the pose's x, y, z;
+        - cylinder: origin at its centre, z along its axis; ``radius`` and
+          ``length`` (along z);
+        - tube and compound: oriented as the rig, origin at the centre of the
+          item's bounding box in that orientation; ``size``, that box's edges
+          (the parts' own bounds: a tube's is its centre line's box grown by
+          its radius); a tube adds its ``radius`` and its centre line's
+          ``length``.
+
+        Then the item's own keys, unchanged: ``description``, ``surface``,
+        ``evaluated`` and ``parts`` (each part's shape and geometry, world
+        frame).
+    """
+    from bumperlab.rig.primitives import Box, Cylinder, Tube, _frame_from_axis
+
+    parts = item.parts
+    single = parts[0] if len(parts) == 1 else None
+    if isinstance(single, Box):
+        shape, T = "box", np.asarray(single.pose, float)
+        dims = {"size": [float(v) for v in single.size]}
+    elif isinstance(single, Cylinder):
+        T = np.eye(4)
+        # the frame the cylinder's mesh is built in
+        T[:3, :3] = _frame_from_axis(np.asarray(single.axis, float))
+        T[:3, 3] = single.center
+        shape, dims = "cylinder", {"radius": float(single.radius), "length": float(single.length)}
+    else:
+        shape = single.to_dict()["shape"] if single is not None else "compound"
+        R = np.asarray(T_world_rig, float)[:3, :3]
+        # bounds of the parts in the rig's orientation
+        T_rot_inv = np.eye(4)
+        T_rot_inv[:3, :3] = R.T
+        b = np.stack([p.transformed(T_rot_inv).bounds() for p in parts])
+        lo, hi = b[:, 0].min(axis=0), b[:, 1].max(axis=0)
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = R @ ((lo + hi) / 2.0)
+        dims = {"size": [float(v) for v in hi - lo]}
+        if isinstance(single, Tube):
+            path = np.asarray(single.path, float)
+            dims = {"radius": float(single.radius),
+                    "length": float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()),
+                    **dims}
+    T[3] = (0.0, 0.0, 0.0, 1.0)
+    return {"name": item.name, "shape": shape, "dimensions": dims,
+            "pose": [[float(v) + 0.0 for v in row] for row in T],  # + 0.0: no -0.0
+            **{k: v for k, v in item.to_dict().items() if k != "name"}}
+
+
 def write_ground_truth_files(stage: Path, sim: SimulatedScene) -> None:
+    """``ground_truth.json`` (every rig item: :func:`ground_truth_item`) and
+    ``ground_truth.ply`` (the rig's surfaces as one mesh, world frame)."""
     import trimesh
 
     items = list(sim.rig.items) if sim.rig is not None else []
     gt = {"rig": sim.scenario.rig.model,
           "T_world_rig": None if sim.rig is None else [list(r) for r in sim.rig.T_world_rig],
-          "items": [it.to_dict() for it in items]}
+          "items": [ground_truth_item(it, sim.rig.T_world_rig) for it in items]}
     write_text_atomic(stage / "ground_truth.json", json_dumps(gt))
     if items:
         mesh = trimesh.util.concatenate([it.to_mesh() for it in items])
@@ -356,10 +427,28 @@ def run(scenario_path: str | Path, out_dir: str | Path) -> dict:
 
 
 def check_out_dir(out_dir: str | Path) -> None:
-    """Refuse an ``--out`` that bumperlab may not replace or create: a file, a
-    folder that holds files bumperlab did not write (see :func:`staged_output`),
-    or a path under a file or under a folder it may not write in."""
+    """Refuse an ``--out`` that bumperlab may not replace or create.
+
+    Refused, before any work: a file; a folder that holds files bumperlab did
+    not write (see :func:`staged_output`); the root folder (the output is
+    staged beside ``--out``, and the root has no parent); a path under a file;
+    a path whose nearest existing folder does not take a new folder, for want
+    of permission, on a read-only file system, or on one such as ``/proc``
+    that takes none (found by making, then removing, an empty folder there,
+    as the permission bits do not tell for root or a read-only mount).
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The command's ``--out``.
+
+    Raises
+    ------
+    InputError
+        ``"<out_dir>: --out ..."``: one line that names the path and why.
+    """
     import os
+    import tempfile
 
     from bumperlab.io.atomic import OUTPUT_MARKER
 
@@ -368,11 +457,31 @@ def check_out_dir(out_dir: str | Path) -> None:
         raise InputError(f"{p}: --out exists and is not a folder")
     # the output is staged beside --out, in the nearest folder that exists
     # (the folders between are created)
-    parent = next(a for a in Path(os.path.abspath(p)).parents if a.exists())
+    parent = next((a for a in Path(os.path.abspath(p)).parents if a.exists()), None)
+    if parent is None:
+        raise InputError(f"{p}: --out cannot be the root folder; give a folder inside it")
     if not parent.is_dir():
         raise InputError(f"{p}: --out lies under {parent}, which is a file, not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"{p}: --out cannot be written: no permission to write in {parent}")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".bumperlab-probe.", dir=parent))
+    except OSError as exc:
+        raise InputError(f"{p}: --out cannot be written: {_not_writable_reason(parent, exc)}") \
+            from None
     if p.is_dir() and any(p.iterdir()) and not (p / OUTPUT_MARKER).exists():
         raise InputError(f"{p}: --out holds files bumperlab did not write; give a new or "
                          "empty folder (an earlier bumperlab output is replaced whole)")
+
+
+def _not_writable_reason(folder: Path, exc: OSError) -> str:
+    """Why no folder can be made in ``folder``, in words (for :func:`check_out_dir`)."""
+    import errno
+
+    if exc.errno in (errno.EACCES, errno.EPERM):
+        return f"permission denied in {folder}"
+    if exc.errno == errno.EROFS:
+        return f"{folder} is on a read-only file system"
+    if exc.errno == errno.ENOSPC:
+        return f"no space left in {folder}"
+    return f"{folder} is not writable ({exc.strerror or exc})"

@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Annotated, ClassVar, Literal, Union
 
 import yaml
-from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
-                      ValidationError, field_validator, model_validator)
+from pydantic import (AfterValidator, AliasChoices, BaseModel, BeforeValidator, ConfigDict,
+                      Field, ValidationError, field_validator, model_validator)
 
 from bumperlab.errors import ScenarioError
 from bumperlab.geometry import grid_side
@@ -114,9 +114,19 @@ class RigPlacement(_Strict):
 
 # -- sensors: one model per kind; every model parameter may be overridden ----
 class _SensorBase(_Strict):
+    """The keys every sensor has: its name and its mount on the vehicle.
+
+    The mount height is the key ``height_m`` in a scenario file (CONTRACT's
+    spelling, and what :func:`resolved_dict` writes); ``mount_height_m``, as
+    the attribute is called, is taken too (the spelling of ``mount_x_m`` and
+    ``mount_y_m``), but not both in one sensor.
+    """
+
     # a folder name under --out: letters, digits, '-', '_', '.'; not hidden
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$")] | None = None
-    mount_height_m: Annotated[float, Field(gt=0, le=5)] | None = None
+    mount_height_m: Annotated[float, Field(gt=0, le=5)] | None = Field(
+        None, validation_alias=AliasChoices("height_m", "mount_height_m"),
+        serialization_alias="height_m")
     mount_x_m: MountOffset = 0.0
     mount_y_m: MountOffset = 0.0
     tilt_deg: Annotated[float, Field(ge=-60, le=60)] | None = None
@@ -128,6 +138,14 @@ class _SensorBase(_Strict):
     #: The keys that set :attr:`rays_per_cast`, named when it is too large; by
     #: default it is their product (a ``resolution`` counts its pixels).
     RAY_KEYS: ClassVar[tuple[str, ...]] = ()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _one_height_key(cls, data):
+        if isinstance(data, dict) and "height_m" in data and "mount_height_m" in data:
+            raise ValueError("height_m and mount_height_m are one key (the mount's height "
+                             "above the floor, metres) given twice; give height_m only")
+        return data
 
     @property
     def rays_per_cast(self) -> int:
@@ -478,6 +496,23 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def resolved_dict(scenario: Scenario) -> dict:
-    """The scenario with every default filled in (written into ``--out``)."""
-    return scenario.model_dump(mode="json")
+    """The scenario with every default filled in (written into ``--out``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    dict
+        A scenario document that validates again as the same scenario: keys
+        spelled as CONTRACT spells them (a sensor's mount height as
+        ``height_m``), and each sensor's effective ``name`` (its ``kind``
+        where the file gave none, as the output folders are named).
+    """
+    d = scenario.model_dump(mode="json", by_alias=True)
+    for i, sensor in enumerate(d["sensors"]):
+        sensor["name"] = scenario.sensor_name(i)
+    return d
 

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -123,3 +124,140 @@ def test_sigterm_removes_the_staged_output(tmp_path):
     assert proc.returncode == 128 + signal.SIGTERM, err
     assert [ln for ln in err.splitlines() if ln.strip()] == ["bumperlab: terminated; nothing written"]
     assert sorted(x.name for x in tmp_path.iterdir()) == ["s.yaml"]
+
+
+# -- an --out that cannot be written: bad input, for every command with --out ----
+
+def _one_line(r):
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+    return lines[0]
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("command", ["render", "detect", "run", "demo"])
+def test_out_in_a_folder_that_takes_no_folders_is_bad_input(tmp_path, command):
+    # /proc takes no new folder, for root either (whom permission bits do not stop)
+    p = tmp_path / "ok.yaml"
+    p.write_text("version: 1\nname: ok\nsensors: [{kind: tof}]\n")
+    for out in ("/proc/x", "/proc/bumperlab-a/b"):
+        args = [command, "--quick"] if command == "demo" else [command, p]
+        r = _bumperlab(*args, "--out", out)
+        assert r.returncode == 2, r.stderr
+        line = _one_line(r)
+        assert line.startswith(f"bumperlab: error: {out}: --out cannot be written: "), line
+        assert "/proc" in line.removeprefix(f"bumperlab: error: {out}:")
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["ok.yaml"]
+
+
+def test_out_the_root_folder_is_bad_input(tmp_path):
+    p = tmp_path / "ok.yaml"
+    p.write_text("version: 1\nname: ok\nsensors: [{kind: tof}]\n")
+    r = _bumperlab("run", p, "--out", "/")
+    assert r.returncode == 2, r.stderr
+    assert _one_line(r) == ("bumperlab: error: /: --out cannot be the root folder; "
+                            "give a folder inside it")
+
+
+# -- usage errors: one line naming the command, status 2 -------------------------
+
+COMMANDS = ["render", "detect", "run", "demo", "stereo-eval", "bench", "rigs", "validate"]
+
+
+@pytest.mark.parametrize("args, line", [
+    (["run"], "bumperlab run: missing argument SCENARIO.yaml (see bumperlab run --help)"),
+    (["render"], "bumperlab render: missing argument SCENARIO.yaml (see bumperlab render --help)"),
+    (["detect"], "bumperlab detect: missing argument SCENARIO.yaml (see bumperlab detect --help)"),
+    (["validate"],
+     "bumperlab validate: missing argument SCENARIO.yaml (see bumperlab validate --help)"),
+    (["run", "x.yaml"], "bumperlab run: missing option --out DIR (see bumperlab run --help)"),
+    (["validate", "x.yaml", "--out", "y"],
+     "bumperlab validate: no such option --out (see bumperlab validate --help)"),
+    (["bench", "--jsn"],
+     "bumperlab bench: no such option --jsn (did you mean --json?) (see bumperlab bench --help)"),
+    (["demo", "--out"],
+     "bumperlab demo: option '--out' requires an argument (see bumperlab demo --help)"),
+    (["rigs", "extra"],
+     "bumperlab rigs: got unexpected extra argument(s) (extra) (see bumperlab rigs --help)"),
+    (["stereo-eval", "--json=3"], "bumperlab stereo-eval: option '--json' does not take a "
+                                  "value (see bumperlab stereo-eval --help)"),
+    (["fly"], "bumperlab: no such command 'fly' (see bumperlab --help)"),
+])
+def test_usage_error_is_one_line(args, line):
+    r = _bumperlab(*args)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.splitlines() == [line]
+    assert r.stdout == ""
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_unknown_option_is_one_line_for_every_command(command):
+    r = _bumperlab(command, "--frobnicate")
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.splitlines() == [f"bumperlab {command}: no such option --frobnicate "
+                                     f"(see bumperlab {command} --help)"]
+    assert "╭" not in r.stderr and r.stdout == ""
+
+
+def test_no_command_prints_the_help():
+    r = _bumperlab()
+    assert r.returncode == 2
+    assert "Usage: bumperlab" in r.stdout and "validate" in r.stdout
+
+
+# -- bench: the benchmarks are in the package ------------------------------------
+
+def test_bench_scripts_are_the_packages_benchmarks():
+    import importlib.util
+
+    from bumperlab.campaign import bench
+
+    root = Path(__file__).resolve().parents[2] / "benchmarks"
+    for script, fn in (("bench_stereo", "bench_trinocular"), ("bench_render", "bench_render"),
+                       ("bench_depth", "bench_depth")):
+        spec = importlib.util.spec_from_file_location(f"_{script}", root / f"{script}.py")
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        assert getattr(mod, fn) is getattr(bench, fn), script
+
+
+def test_bench_names_each_figures_scene():
+    from bumperlab.campaign.bench import merge_benchmarks
+
+    trino = {"trinocular_frame_ms": 10.0, "opencv_bm_pair_ms": 5.0, "ratio": 2.0,
+             "resolution": [640, 480], "num_disparities": 112, "threads": 1,
+             "frame_stages_ms": {"total": 10.0}, "repeats": 25, "scene": "paper4 at 5 m"}
+    render = {"frame_ms": 1500.0, "frame_cpu_ms": 1400.0, "split_ms": {}, "resolution": [320, 240],
+              "repeats": 3, "scene": "paper4 at 5 m, plain"}
+    depth = {"kinect_frame_ms": 400.0, "kinect_valid": 0.2, "tof_frame_ms": 100.0,
+             "tof_valid": 0.9, "repeats": 3, "scene": "paper4 at 3 m"}
+    out = merge_benchmarks({"trinocular": trino, "render": render, "depth": depth})
+    assert out["resolution"] == [640, 480] and out["render_resolution"] == [320, 240]
+    assert out["scenes"]["trinocular_frame_ms"] == out["scenes"]["opencv_bm_pair_ms"] \
+        == "paper4 at 5 m"
+    assert out["scenes"]["frame_ms"] == "paper4 at 5 m, plain"
+    assert out["scenes"]["kinect_frame_ms"] == out["scenes"]["tof_frame_ms"] == "paper4 at 3 m"
+    assert out["repeats"]["trinocular_frame_ms"] == 25 and out["repeats"]["tof_frame_ms"] == 3
+    assert out["scene"] == ("trinocular_frame_ms, opencv_bm_pair_ms, ratio, frame_stages_ms: "
+                            "paper4 at 5 m; frame_ms, frame_cpu_ms, split_ms: paper4 at 5 m, "
+                            "plain; kinect_frame_ms, kinect_valid, tof_frame_ms, tof_valid: "
+                            "paper4 at 3 m")
+
+
+def test_bench_scenes_are_the_ones_rendered(monkeypatch):
+    # the scene strings come from the scenes each benchmark builds
+    from bumperlab.campaign import bench
+
+    import bumperlab.rig.catalogue as catalogue
+
+    built, real = [], catalogue.build_rig
+
+    def build_rig(model, **kw):
+        built.append((model, kw["distance_m"]))
+        return real(model, **kw)
+
+    monkeypatch.setattr(catalogue, "build_rig", build_rig)
+    cap = bench._rendered_capture()
+    assert built == [("paper4", bench.TRINOCULAR_DISTANCE_M)] and "left" in cap.images
+    assert bench.TRINOCULAR_DISTANCE_M == 5.0 and bench.DEPTH_DISTANCE_M == 3.0

@@ -86,9 +86,10 @@ def test_ply_truncated_and_nan_refused(tmp_path):
     (tmp_path / "t.ply").write_bytes(data[:-7])
     with pytest.raises(InputError, match=r"t.ply: truncated PLY"):
         read_ply_points(tmp_path / "t.ply")
-    pts = np.ones((5, 3))
-    pts[3, 1] = np.nan
-    write_ply(tmp_path / "n.ply", pts)
+    # written by another program (write_ply refuses NaN)
+    (tmp_path / "n.ply").write_text("ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\n"
+                                    "property float y\nproperty float z\nend_header\n"
+                                    + "1 1 1\n" * 3 + "1 nan 1\n1 1 1\n")
     with pytest.raises(InputError, match=r"n.ply: point 3 has a NaN"):
         read_ply_points(tmp_path / "n.ply")
     (tmp_path / "x.ply").write_text("hello")
@@ -265,3 +266,58 @@ def test_discard_stages_removes_a_stage_an_interrupt_left(tmp_path):
     assert stage.is_dir() and stage.name.endswith(".partial")
     discard_stages()
     assert not stage.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("value, why", [(np.nan, "nan"), (np.inf, "inf"), (-np.inf, "-inf"),
+                                        (1e39, "1e+39, beyond float32's range")])
+def test_write_ply_refuses_what_read_ply_points_refuses(tmp_path, value, why):
+    p = tmp_path / "p.ply"
+    write_ply(p, np.zeros((2, 3)))
+    before = p.read_bytes()
+    pts = np.ones((6, 3))
+    pts[4, 2] = value
+    pts[5, 0] = np.nan
+    with pytest.raises(InputError) as exc:
+        write_ply(p, pts)
+    # the file and the first bad point, as the reader names them
+    assert str(exc.value) == (f"{p}: point 4 has a NaN or infinite coordinate "
+                              f"(1.0, 1.0, {why}); a PLY holds finite points only")
+    assert p.read_bytes() == before and [x.name for x in tmp_path.iterdir()] == ["p.ply"]
+    with pytest.raises(InputError, match=r"^<points>: point 4 "):
+        ply_bytes(pts)
+    # what float32 holds is written and read back
+    pts[4, 2], pts[5, 0] = 3.0e38, -2.5
+    write_ply(p, pts)
+    assert np.array_equal(read_ply_points(p), pts.astype(np.float32).astype(float))
+
+
+def test_staged_output_refuses_a_folder_it_cannot_make_one_line(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    out = tmp_path / "a" / "b" / "out"
+    real_mkdir = Path.mkdir
+
+    def mkdir(self, *args, **kwargs):
+        if self.name.endswith(".partial"):
+            raise PermissionError(13, "Permission denied", str(self))
+        return real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", mkdir)
+    with pytest.raises(InputError) as exc:
+        with staged_output(out):
+            raise AssertionError("not reached")
+    assert str(exc.value) == (f"{out}: --out cannot be written: cannot make a folder in "
+                              f"{out.parent} (Permission denied)")
+    # the folders it made on the way are gone too
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_staged_output_removes_the_folders_it_made_on_failure(tmp_path):
+    (tmp_path / "a").mkdir()
+    with pytest.raises(RuntimeError):
+        with staged_output(tmp_path / "a" / "b" / "c" / "out"):
+            raise RuntimeError("boom")
+    assert [x.name for x in tmp_path.rglob("*")] == ["a"]
+    with staged_output(tmp_path / "a" / "b" / "out") as stage:
+        (stage / "f").write_text("1")
+    assert (tmp_path / "a" / "b" / "out" / "f").read_text() == "1"

@@ -1,6 +1,299 @@
-"""``bumperlab bench``: speed figures as JSON (targets live here, never in tests)."""
+"""``bumperlab bench``: speed figures as JSON (targets live here, never in tests).
+
+Three benchmarks, each also a script in the source tree's ``benchmarks/``
+(thin wrappers over the functions here, so that an installed bumperlab has
+the command too):
+
+- :func:`bench_trinocular`: one trinocular frame against ``cv2.StereoBM`` on
+  one pair (CONTRACT ``bench``);
+- :func:`bench_render`: rendering one trinocular frame set;
+- :func:`bench_depth`: one frame of each depth sensor (Kinect v1, SR3000 TOF).
+
+:func:`run_bench` runs the three; its JSON names, per figure, the scene the
+figure was measured on (``scenes``) and the timed runs its median is of
+(``repeats``), as the benchmarks do not share one scene.
+"""
 
 from __future__ import annotations
+
+import time
+
+import numpy as np
+
+#: The scene every benchmark builds on: the workshop preset's own textures.
+WORKSHOP = "workshop (brick walls, concrete floor)"
+
+# -- one trinocular frame against cv2.StereoBM ----------------------------------
+
+BM_BLOCK_SIZE = 9
+RESOLUTION = (640, 480)
+#: Rig distance of the trinocular frame's scene (CONTRACT's example scene), metres.
+TRINOCULAR_DISTANCE_M = 5.0
+#: Scenario seed of the trinocular frame's images.
+TRINOCULAR_SEED = 3
+
+
+def _rendered_capture():
+    """The workshop-5m scene's trinocular capture (CONTRACT's example scene)."""
+    from bumperlab import pipeline
+    from bumperlab.scenario import parse_scenario
+
+    scenario = parse_scenario({
+        "version": 1, "name": "bench", "seed": TRINOCULAR_SEED,
+        "environment": {"preset": "workshop", "wall_texture": "brick",
+                        "floor_texture": "concrete"},
+        "rig": {"model": "paper4", "distance_m": TRINOCULAR_DISTANCE_M},
+        "sensors": [{"kind": "trinocular", "name": "trino"}], "ground_truth": "exact"})
+    sim = pipeline.build(scenario)
+    sensor = sim.sensors["trino"]
+    return sensor.capture(sim.scene, pipeline.stream(scenario.seed, pipeline.STREAM_SENSOR, 0))
+
+
+def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge",
+                     capture=None) -> dict:
+    """Median time of one trinocular frame and of StereoBM on one pair.
+
+    The frame is what the virtual bumper does per capture: sparse edge stereo
+    on both pairs (Left–Right and Up–Left), fusion, triangulation into the
+    vehicle frame, and ``post`` (the bumper's floor removal and decision, a
+    callable the caller passes; timed as part of the frame). The reference is
+    ``cv2.StereoBM`` (block size 9) on the Left–Right pair of the same images,
+    searching the disparities the frame's matchers search: the distances of
+    interest start at 1 m, and the matchers search out to
+    :data:`~bumperlab.stereo.methods.SEARCH_MAX_DISTANCE_M` (100 m) before they
+    keep what lies within 10 m (so that a far wall does not match a repeated
+    structure inside the range), i.e. 112 disparities from 1 at f = 500 px,
+    B = 0.2 m; StereoBM on only the 96 of 1–10 m would do 14 % less work than
+    the frame it is compared with. Same process, one thread for OpenCV and
+    numba, the two timed alternately so both see the same machine load;
+    medians.
+
+    Parameters
+    ----------
+    repeats : int
+        Timed runs of each (after one warm-up).
+    post : callable, optional
+        ``post(result)`` after triangulation (the bumper's floor removal and
+        decision), timed with the frame.
+    method : str
+        The stereo method of the frame.
+    capture : StereoCapture, optional
+        Images to use (default: the CONTRACT's example scene, the paper4 rig
+        at 5 m in the workshop, rendered by the simulator).
+
+    Returns
+    -------
+    dict
+        ``trinocular_frame_ms``, ``opencv_bm_pair_ms``, ``ratio`` (frame / BM),
+        ``resolution`` [w, h], ``num_disparities``, ``threads`` (1), and
+        ``images`` ("rendered" | "given"), ``method``, ``points``,
+        ``frame_stages_ms``, ``repeats``, ``scene`` (what the images show).
+    """
+    import cv2
+
+    from bumperlab.stereo.methods import (DEFAULT_DISTANCES_M, SEARCH_MAX_DISTANCE_M,
+                                          match_capture, pair_ranges)
+    from bumperlab.stereo.middlebury import single_thread
+
+    if capture is None:
+        capture, source = _rendered_capture(), "rendered"
+        scene = (f"{WORKSHOP}, paper4 rig at {TRINOCULAR_DISTANCE_M:g} m, rendered with "
+                 f"seed {TRINOCULAR_SEED}")
+    else:
+        source, scene = "given", "the images given"
+    left = capture.images["left"].image
+    right = capture.images["right"].image
+    # the disparities match_capture searches by default (see above)
+    (dmin, num), _ = pair_ranges(capture, min_distance_m=DEFAULT_DISTANCES_M[0],
+                                 max_distance_m=SEARCH_MAX_DISTANCE_M)
+    bm = cv2.StereoBM_create(numDisparities=num, blockSize=BM_BLOCK_SIZE)
+    bm.setMinDisparity(dmin)
+    frame_ms, bm_ms, stages = [], [], []
+    runs = max(1, repeats)
+    with single_thread():
+        match_capture(capture, method=method, pairs="both", post=post)  # warm-up / JIT
+        bm.compute(left, right)
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            res = match_capture(capture, method=method, pairs="both", post=post)
+            t1 = time.perf_counter()
+            bm.compute(left, right)
+            t2 = time.perf_counter()
+            frame_ms.append((t1 - t0) * 1e3)
+            bm_ms.append((t2 - t1) * 1e3)
+            stages.append(res.timing_ms)
+    frame = float(np.median(frame_ms))
+    ref = float(np.median(bm_ms))
+    return {"trinocular_frame_ms": round(frame, 3), "opencv_bm_pair_ms": round(ref, 3),
+            "ratio": round(frame / ref, 3), "resolution": [int(left.shape[1]), int(left.shape[0])],
+            "num_disparities": int(num), "threads": 1, "images": source, "method": method,
+            "points": int(len(res.points)),
+            "frame_stages_ms": {k: round(float(np.median([s[k] for s in stages])), 3)
+                                for k in stages[0]},
+            "repeats": runs, "scene": scene}
+
+
+# -- rendering one trinocular frame set -------------------------------------------
+
+#: Rig distance of the rendering benchmark's scene, metres.
+RENDER_DISTANCE_M = 5.0
+
+
+def bench_render(repeats: int = 3) -> dict:
+    """Time ``TrinocularCamera.capture`` at the default configuration.
+
+    One trinocular frame set (3 x 640x480, 4 rays per pixel) of the workshop
+    environment (:func:`bumperlab.world.build_scene`) with the Paper IV rig
+    at 5 m (:func:`bumperlab.rig.catalogue.build_rig`). Target: under
+    2000 ms on a 2-core machine.
+
+    Parameters
+    ----------
+    repeats : int
+        Timed frames (after one warm-up frame).
+
+    Returns
+    -------
+    dict
+        ``frame_ms`` (median wall time of the frames), ``frame_cpu_ms``
+        (median CPU time, all threads: on a busy machine the wall time
+        inflates, this does not), ``split_ms`` (median per stage:
+        rays, cast, shade, sensor = vignetting + exposure + noise + encoding),
+        ``resolution``, ``rays_per_pixel``, ``cameras``, ``repeats``, ``scene``.
+    """
+    from bumperlab.rig.catalogue import build_rig
+    from bumperlab.scenario import Environment, TrinocularConfig
+    from bumperlab.sensors.trinocular import TrinocularCamera
+    from bumperlab.world import build_scene
+
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    scene = build_scene(Environment(), build_rig("paper4", distance_m=RENDER_DISTANCE_M))
+    sensor = TrinocularCamera(name="trino", config=TrinocularConfig(kind="trinocular"))
+    sensor.capture(scene, np.random.default_rng(0))  # warm-up (page faults, caches)
+    totals, cpu, splits = [], [], []
+    for i in range(repeats):
+        timings: dict = {}
+        t0, c0 = time.perf_counter(), time.process_time()
+        sensor.capture(scene, np.random.default_rng(i + 1), timings=timings)
+        totals.append(1e3 * (time.perf_counter() - t0))
+        cpu.append(1e3 * (time.process_time() - c0))
+        splits.append(timings)
+    return {
+        "frame_ms": float(np.median(totals)),
+        "frame_cpu_ms": float(np.median(cpu)),
+        "split_ms": {k: float(np.median([s[k] for s in splits])) for k in splits[0]},
+        "resolution": [sensor.camera.width, sensor.camera.height],
+        "rays_per_pixel": sensor.config.rays_per_pixel,
+        "cameras": len(sensor.camera_names),
+        "repeats": repeats,
+        "scene": f"{WORKSHOP}, paper4 rig at {RENDER_DISTANCE_M:g} m",
+    }
+
+
+# -- one frame of each depth sensor -------------------------------------------------
+
+#: Rig distance of the depth sensors' scene, metres (within the Kinect's 4 m).
+DEPTH_DISTANCE_M = 3.0
+
+
+def bench_depth(repeats: int = 3) -> dict:
+    """Time ``Kinect.capture`` and ``TofCamera.capture`` at their defaults.
+
+    The workshop environment (:func:`bumperlab.world.build_scene`) with the
+    Paper IV rig at 3 m (:func:`bumperlab.rig.catalogue.build_rig`). Target:
+    under 2000 ms per frame for each sensor on a 2-core machine.
+
+    Parameters
+    ----------
+    repeats : int
+        Timed frames per sensor (after one warm-up frame, which also compiles
+        the numba kernels on a cold cache).
+
+    Returns
+    -------
+    dict
+        ``kinect_frame_ms`` and ``tof_frame_ms`` (medians), ``kinect_valid``
+        and ``tof_valid`` (share of pixels with a depth in the last frame),
+        ``resolution`` per sensor, ``repeats``, ``scene``.
+    """
+    from bumperlab.rig.catalogue import build_rig
+    from bumperlab.scenario import Environment, KinectConfig, TofConfig
+    from bumperlab.sensors.kinect import Kinect
+    from bumperlab.sensors.tof import TofCamera
+    from bumperlab.world import build_scene
+
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    scene = build_scene(Environment(), build_rig("paper4", distance_m=DEPTH_DISTANCE_M))
+    sensors = {"kinect": Kinect(name="kinect", config=KinectConfig(kind="kinect")),
+               "tof": TofCamera(name="tof", config=TofConfig(kind="tof"))}
+    out: dict = {}
+    for key, sensor in sensors.items():
+        sensor.capture(scene, np.random.default_rng(0))  # warm-up
+        times = []
+        for i in range(repeats):
+            t0 = time.perf_counter()
+            cap = sensor.capture(scene, np.random.default_rng(i + 1))
+            times.append(1e3 * (time.perf_counter() - t0))
+        out[f"{key}_frame_ms"] = float(np.median(times))
+        out[f"{key}_valid"] = float(np.isfinite(cap.depth).mean())
+        out[f"{key}_resolution"] = [sensor.camera.width, sensor.camera.height]
+    out["repeats"] = repeats
+    out["scene"] = f"{WORKSHOP}, paper4 rig at {DEPTH_DISTANCE_M:g} m"
+    return out
+
+
+# -- the command --------------------------------------------------------------------
+
+#: The figures of each benchmark that :func:`run_bench` names a scene for.
+FIGURES = {
+    "trinocular": ("trinocular_frame_ms", "opencv_bm_pair_ms", "ratio", "frame_stages_ms"),
+    "render": ("frame_ms", "frame_cpu_ms", "split_ms"),
+    "depth": ("kinect_frame_ms", "kinect_valid", "tof_frame_ms", "tof_valid"),
+}
+
+
+def merge_benchmarks(parts: dict) -> dict:
+    """One flat JSON of several benchmarks' results, each figure's scene kept.
+
+    Parameters
+    ----------
+    parts : dict
+        Benchmark name (a key of :data:`FIGURES`) → its result, each with a
+        ``scene`` and a ``repeats``.
+
+    Returns
+    -------
+    dict
+        Every result's keys but ``scene`` and ``repeats``, flat (CONTRACT's
+        keys at the top level; a key an earlier part gave with another value
+        is prefixed with the part's name, ``render_resolution``), then ``scenes`` and ``repeats``: figure →
+        the scene it was measured on / the timed runs of its median, and
+        ``scene``: the same in one line (``"trinocular_frame_ms,
+        opencv_bm_pair_ms, ...: <scene>; frame_ms, ...: <scene>"``).
+    """
+    out: dict = {}
+    scenes: dict = {}
+    repeats: dict = {}
+    for name, res in parts.items():
+        for k, v in res.items():
+            if k in ("scene", "repeats"):
+                continue
+            if k in out and out[k] != v:
+                k = f"{name}_{k}"  # e.g. another resolution: the first part's is CONTRACT's
+            out.setdefault(k, v)
+        for key in FIGURES[name]:
+            if key in res:
+                scenes[key] = res["scene"]
+                repeats[key] = res["repeats"]
+    out["scenes"] = scenes
+    out["repeats"] = repeats
+    by_scene: dict = {}
+    for key, scene in scenes.items():
+        by_scene.setdefault(scene, []).append(key)
+    out["scene"] = "; ".join(f"{', '.join(keys)}: {scene}" for scene, keys in by_scene.items())
+    return out
 
 
 def run_bench(*, repeats: int = 25) -> dict:
@@ -8,24 +301,22 @@ def run_bench(*, repeats: int = 25) -> dict:
 
     ``repeats`` frames, each followed by one StereoBM pair, give the medians
     (25: under a second in all, and a median a short slow spell of a shared
-    machine moves less than it moves one of 5).
+    machine moves less than it moves one of 5); rendering and each depth
+    sensor are timed over 3 frames.
+
+    Parameters
+    ----------
+    repeats : int
+        Timed trinocular frames.
 
     Returns
     -------
     dict
         CONTRACT's keys (``trinocular_frame_ms``, ``opencv_bm_pair_ms``,
-        ``ratio``, ``resolution``, ``num_disparities``, ``threads``) and the
-        render / sensor timings.
+        ``ratio``, ``resolution``, ``num_disparities``, ``threads``), the
+        render / sensor timings, and per figure its scene and repeats
+        (:func:`merge_benchmarks`).
     """
-    import importlib
-    import sys
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[3] / "benchmarks"
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    import numpy as np
-
     from bumperlab.bumper.pipeline import bumper_decision
     from bumperlab.scenario import Vehicle
     from bumperlab.world.scene import set_ray_threads
@@ -39,13 +330,8 @@ def run_bench(*, repeats: int = 25) -> dict:
         bumper_decision(result.points, vehicle, detector_latency_s=0.05, frame_rate_hz=15.0,
                         rng=rng)
 
-    out: dict = {}
-    stereo = importlib.import_module("bench_stereo")
-    out.update(stereo.bench_trinocular(repeats=repeats, post=floor_and_decision))
-    for mod, fn in (("bench_render", "bench_render"), ("bench_depth", "bench_depth")):
-        try:
-            m = importlib.import_module(mod)
-        except ImportError:
-            continue
-        out.update(getattr(m, fn)(repeats=3))
-    return out
+    return merge_benchmarks({
+        "trinocular": bench_trinocular(repeats=repeats, post=floor_and_decision),
+        "render": bench_render(repeats=3),
+        "depth": bench_depth(repeats=3),
+    })

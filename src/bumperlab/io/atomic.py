@@ -15,6 +15,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from bumperlab.errors import InputError
+
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and an atomic rename."""
@@ -79,36 +81,56 @@ def staged_output(out_dir: str | Path):
     two renames: an earlier output (recognised by :data:`OUTPUT_MARKER`) is
     moved aside, the stage moved into place, the old one deleted. On any
     exception the stage is removed and ``out_dir`` is left as it was (not
-    created when it did not exist). Callers refuse a foreign non-empty
+    created when it did not exist, nor the folders above it that this made). Callers refuse a foreign non-empty
     ``out_dir`` before any work (:func:`bumperlab.pipeline.check_out_dir`).
 
     Parameters
     ----------
     out_dir : path
         The command's ``--out`` folder.
+
+    Raises
+    ------
+    InputError
+        No folder can be made beside ``out_dir`` (no permission, a read-only
+        file system, ``/proc``): ``"<out_dir>: --out cannot be written: ..."``.
     """
     out_dir = Path(out_dir).resolve()
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    # folders between the nearest existing one and --out are made, and
+    # removed again (when still empty) if the command fails
+    made = [a for a in (out_dir.parent, *out_dir.parent.parents) if not a.exists()][::-1]
     # the name is chosen and registered before the folder exists, so that an
     # interrupt that lands while it is made, or between the generator and the
     # caller's `with`, still finds it (:func:`discard_stages`)
     stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
     _STAGES.add(stage)
     try:
-        while True:
-            try:
-                stage.mkdir(mode=0o700)
-                break
-            except FileExistsError:
-                _STAGES.discard(stage)
-                stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
-                _STAGES.add(stage)
+        try:
+            out_dir.parent.mkdir(parents=True, exist_ok=True)
+            while True:
+                try:
+                    stage.mkdir(mode=0o700)
+                    break
+                except FileExistsError:
+                    _STAGES.discard(stage)
+                    stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
+                    _STAGES.add(stage)
+        except OSError as exc:
+            # the caller's --out: one line, as for any bad input
+            where = exc.filename or out_dir.parent
+            raise InputError(f"{out_dir}: --out cannot be written: cannot make a folder in "
+                             f"{Path(where).parent} ({exc.strerror or exc})") from None
         yield stage
         (stage / OUTPUT_MARKER).write_text("written by bumperlab; replaced whole by the next run\n")
         os.chmod(stage, 0o777 & ~_umask())
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         _STAGES.discard(stage)
+        for folder in reversed(made):
+            try:
+                folder.rmdir()
+            except OSError:
+                break
         raise
     _STAGES.discard(stage)    # from here on the stage becomes the output
     old = None

@@ -15,10 +15,44 @@ from bumperlab.io.atomic import write_bytes_atomic
 
 
 def ply_bytes(points: np.ndarray, *, colors: np.ndarray | None = None,
-              faces: np.ndarray | None = None) -> bytes:
+              faces: np.ndarray | None = None, source: str = "<points>") -> bytes:
     """Binary PLY of (n, 3) float points, optional (n, 3) uint8 colours and
-    (m, 3) int triangle faces."""
-    points = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    (m, 3) int triangle faces.
+
+    Parameters
+    ----------
+    points : array_like
+        (n, 3) coordinates, metres; stored as float32, so each must be finite
+        and within float32's range (what :func:`read_ply_points` reads back).
+    colors : array_like, optional
+        (n, 3) uint8 colours.
+    faces : array_like, optional
+        (m, 3) vertex indices of triangles.
+    source : str
+        The file the bytes are for, named in messages.
+
+    Returns
+    -------
+    bytes
+        The whole file.
+
+    Raises
+    ------
+    InputError
+        ``"<source>: point <i> has a NaN or infinite coordinate (...)"`` for the
+        first point that is not finite as float32 (:func:`read_ply_points`
+        refuses such a point, so none is written).
+    """
+    given = np.asarray(points, dtype=float).reshape(-1, 3)
+    with np.errstate(over="ignore"):
+        points = given.astype(np.float32)
+    bad = ~np.isfinite(points).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        why = "" if not np.isfinite(given[i]).all() else ", beyond float32's range"
+        raise InputError(f"{source}: point {i} has a NaN or infinite coordinate "
+                         f"({', '.join(repr(float(v)) for v in given[i])}{why}); "
+                         f"a PLY holds finite points only")
     header = ["ply", "format binary_little_endian 1.0", f"element vertex {len(points)}",
               "property float x", "property float y", "property float z"]
     fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
@@ -44,8 +78,28 @@ def ply_bytes(points: np.ndarray, *, colors: np.ndarray | None = None,
 
 
 def write_ply(path: str | Path, points: np.ndarray, **kwargs) -> Path:
-    """Write a PLY atomically (see :func:`ply_bytes`)."""
-    return write_bytes_atomic(path, ply_bytes(points, **kwargs))
+    """Write a PLY atomically (see :func:`ply_bytes`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; replaced whole, or left as it was when the points are refused.
+    points : array_like
+        (n, 3) finite coordinates.
+    **kwargs
+        ``colors``, ``faces``: as :func:`ply_bytes`.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    InputError
+        A NaN or infinite point, named with the file (nothing is written).
+    """
+    return write_bytes_atomic(path, ply_bytes(points, source=str(path), **kwargs))
 
 
 # Every scalar type the PLY format names: the original names and the sized
