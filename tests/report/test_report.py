@@ -113,3 +113,49 @@ def test_report_is_the_same_bytes_every_time(campaign, tmp_path):
     for div_id in ids:
         assert text.count(f'id="{div_id}"') == 1 and f'getElementById("{div_id}")' in text
     assert not re.search(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", text)
+
+
+def _summary():
+    """A hand-made summary: one trinocular and one lidar sensor at 3 m, one at 7 m."""
+    def row(sensor, kind, obj, dist, tpr, fpr):
+        return {"sensor": sensor, "kind": kind, "object": obj, "distance_m": dist,
+                "tpr_mean": tpr, "tpr_std": 0.05, "fpr_mean": fpr, "fpr_std": 0.0,
+                "n_scenes": 2}
+    return {"rows": [row("scan", "lidar2d", "A", 3.0, 0.9, 0.0),
+                     row("trino", "trinocular", "A", 3.0, 0.83, 0.1),
+                     row("trino", "trinocular", "A", 7.0, 0.5, 0.2)]}
+
+
+def test_thesis_value_and_distances():
+    from bumperlab.report.tables import distances
+    from bumperlab.report.thesis import thesis_value
+
+    assert thesis_value("tpr", 3.0, "trinocular", "A") == 0.43     # Table 3.1
+    assert thesis_value("fpr", 5, "tof", "D") == 0.13
+    assert thesis_value("tpr", 7.0, "trinocular", "A") is None      # not tabulated
+    assert thesis_value("tpr", 3.0, "trinocular", "G") is None
+    assert thesis_value("tpr", 3.0, "lidar2d", "A") is None
+    assert distances(_summary()) == [3.0, 7.0]
+
+
+def test_table_rows_order_sensors_by_kind():
+    rows = table_rows(_summary(), "tpr", 3.0)
+    assert [r["sensor"] for r in rows] == ["trino", "scan"]      # trinocular before lidar2d
+    assert rows[0]["cells"]["A"] == {"mean": 0.83, "std": 0.05, "thesis": 0.43}
+    assert rows[0]["cells"]["B"] == {"mean": None, "std": None, "thesis": 0.61}
+    assert format_cell(rows[0]["cells"]["B"]) == "– (0.61)"
+    assert format_cell(rows[1]["cells"]["A"]) == "0.90±0.05"
+
+
+def test_print_tables_prints_every_metric_and_distance():
+    from rich.console import Console
+
+    from bumperlab.report.tables import print_tables
+
+    console = Console(record=True, width=200)
+    print_tables(_summary(), console=console)
+    text = console.export_text()
+    for title in ("TPR at 3 m", "TPR at 7 m", "FPR at 3 m", "FPR at 7 m"):
+        assert title in text
+    assert "0.83±0.05 (0.43)" in text and "0.10±0.00 (0.37)" in text
+    assert "0.50±0.05" in text and "(0.73)" not in text            # no thesis value at 7 m

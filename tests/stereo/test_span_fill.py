@@ -178,3 +178,16 @@ def test_docstring_example():
 
     result = doctest.testmod(module)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_a_one_pixel_span_is_accepted_like_a_short_one_even_with_short_px_0():
+    """With ``short_px=0`` every span is tested, but a one-pixel gap has no
+    noise to measure (it used to divide by zero): it is filled as a short one."""
+    left = np.full((20, 200), 150, np.uint8)
+    left[:, 60:62] = 40
+    right = np.roll(left, -50, axis=1)
+    rho = np.full((20, 200), np.nan, np.float32)
+    rho[:, 60] = rho[:, 62] = 0.5
+    filled = span_fill(rho, left, focal_px=500.0, right=right, baseline_lr_m=0.2, short_px=0)
+    np.testing.assert_allclose(filled[:, 61], 0.5)
+    assert np.isnan(filled[:, 63:]).all()

@@ -29,3 +29,24 @@ def test_refuses_a_map_of_another_size():
     cam = PinholeCamera.from_focal(64, 48, 50.0)
     with pytest.raises(InputError):
         triangulate(np.ones((10, 10)), camera=cam, baseline_m=0.2, T_vehicle_camera=np.eye(4))
+
+
+def test_triangulate_inverse_depth_places_planted_points_exactly():
+    from bumperlab.geometry import make_pose
+    from bumperlab.stereo.triangulation import triangulate_inverse_depth
+
+    cam = PinholeCamera.from_focal(8, 6, 100.0)          # cx = 3.5, cy = 2.5
+    rho = np.full((6, 8), np.nan, np.float32)
+    rho[2, 6] = 0.25                                     # Z = 4 m
+    rho[4, 1] = 0.5                                      # Z = 2 m
+    rho[0, 0] = -1.0                                     # no point (<= 0)
+    T = make_pose(translation=(1.0, 2.0, 3.0))
+    cloud, p_opt, pixels = triangulate_inverse_depth(rho, camera=cam, T_vehicle_camera=T)
+    assert pixels.tolist() == [[2, 6], [4, 1]]
+    np.testing.assert_allclose(p_opt, [[(6 - 3.5) / 100 * 4, (2 - 2.5) / 100 * 4, 4.0],
+                                       [(1 - 3.5) / 100 * 2, (4 - 2.5) / 100 * 2, 2.0]],
+                               rtol=1e-6)
+    np.testing.assert_allclose(cloud.points, p_opt + [1.0, 2.0, 3.0], rtol=1e-6)
+    np.testing.assert_allclose(cloud.origin, [1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match="4x4"):
+        triangulate_inverse_depth(rho, camera=cam, T_vehicle_camera=np.eye(3))

@@ -24,7 +24,12 @@ class SpatialModel(ABC):
 
     @abstractmethod
     def occupied(self, points: np.ndarray) -> np.ndarray:
-        """Whether each of (n, 3) points (world frame, metres) is occupied.
+        """Whether each query point is occupied.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            World frame, metres.
 
         Returns
         -------
@@ -94,7 +99,19 @@ def check_points(points, what: str = "point cloud") -> np.ndarray:
 
 
 def check_origin(origin, what: str = "sensor origin") -> np.ndarray:
-    """A finite (3,) float origin, or :class:`~bumperlab.errors.InputError`."""
+    """A finite (3,) float origin, or :class:`~bumperlab.errors.InputError`.
+
+    Parameters
+    ----------
+    origin : array_like
+        3 coordinates, metres (any shape that flattens to 3).
+    what : str
+        Name used in the message.
+
+    Returns
+    -------
+    origin : (3,) float
+    """
     o = np.asarray(origin, dtype=float).reshape(-1)
     if o.shape != (3,) or not np.isfinite(o).all():
         raise InputError(f"{what}: expected 3 finite coordinates, got {origin!r}")
@@ -102,7 +119,19 @@ def check_origin(origin, what: str = "sensor origin") -> np.ndarray:
 
 
 def check_angular_resolution(angular_resolution) -> tuple[float, float]:
-    """(horizontal, vertical) positive finite radians, or InputError."""
+    """A sensor's angular resolution as two positive finite angles, or InputError.
+
+    Parameters
+    ----------
+    angular_resolution : array_like of 2 float
+        (horizontal, vertical) angle between neighbouring measurements,
+        radians.
+
+    Returns
+    -------
+    horizontal, vertical : float
+        Radians.
+    """
     a = np.asarray(angular_resolution, dtype=float).reshape(-1)
     if a.shape != (2,) or not np.isfinite(a).all() or (a <= 0).any():
         raise InputError("angular_resolution: expected (horizontal, vertical) radians per "
@@ -111,7 +140,19 @@ def check_angular_resolution(angular_resolution) -> tuple[float, float]:
 
 
 def check_positive(value, name: str) -> float:
-    """A positive finite float, or InputError naming ``name``."""
+    """A positive finite float, or InputError naming ``name``.
+
+    Parameters
+    ----------
+    value : float-like
+    name : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+    """
     v = float(value)
     if not np.isfinite(v) or v <= 0:
         raise InputError(f"{name}: must be a positive finite number, got {value!r}")

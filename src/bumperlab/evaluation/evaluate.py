@@ -156,11 +156,26 @@ class SensorEvaluation:
         return 3.0 * self.truth_sigma_m <= self.cell_m / 2.0
 
     def to_dict(self) -> dict:
-        """CONTRACT's ``objects`` block: plain ints, floats and None."""
+        """CONTRACT's ``objects`` block.
+
+        Returns
+        -------
+        dict of str to dict
+            A copy of :attr:`objects`: per item in view ``tp, fn, fp, tn,
+            matched_points`` (int) and ``tpr, fpr`` (float or None).
+        """
         return {name: dict(row) for name, row in self.objects.items()}
 
     def extras(self) -> dict:
-        """What else the evaluation found, as plain JSON data."""
+        """What else the evaluation found, as plain JSON data.
+
+        Returns
+        -------
+        dict
+            ``model``, ``n_points``, ``n_false_points``, ``n_visible``,
+            ``n_positive``, ``n_negative`` (per item), ``truth_sigma_m``
+            (metres) and ``uncertainty_absorbed``.
+        """
         return {"model": self.model, "n_points": self.n_points,
                 "n_false_points": self.n_false_points,
                 "n_visible": dict(self.n_visible), "n_positive": dict(self.n_positive),

@@ -128,31 +128,84 @@ def cell_index(points: np.ndarray, cell_m: float) -> np.ndarray:
 
 
 def pack_keys(index: np.ndarray) -> np.ndarray:
-    """One int64 key per (n, 3) cell index (21 bits per axis); order-preserving
-    per axis, so neighbours are found by packing ``index + offset``."""
+    """One int64 key per cell index.
+
+    Parameters
+    ----------
+    index : (n, 3) int
+        Cell coordinates (:func:`cell_index`), each in [−2²⁰, 2²⁰).
+
+    Returns
+    -------
+    keys : (n,) int64
+        21 bits per axis, x most significant: order-preserving per axis, so
+        neighbours are found by packing ``index + offset``.
+    """
     b = np.asarray(index, np.int64).reshape(-1, 3) + _BIAS
     return (b[:, 0] << (2 * _BITS)) | (b[:, 1] << _BITS) | b[:, 2]
 
 
 def unpack_keys(keys: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`pack_keys`: (n,) int64 keys to (n, 3) int64 indices."""
+    """Inverse of :func:`pack_keys`.
+
+    Parameters
+    ----------
+    keys : (n,) int64
+
+    Returns
+    -------
+    index : (n, 3) int64
+        Cell coordinates.
+    """
     k = np.asarray(keys, np.int64).reshape(-1)
     return np.stack([(k >> (2 * _BITS)) & _MASK, (k >> _BITS) & _MASK, k & _MASK],
                     axis=1) - _BIAS
 
 
 def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
-    """(n,) int64 key of the cell holding each of (n, 3) points."""
+    """The key of the cell holding each point.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+        World frame, metres.
+    cell_m : float
+        Cell edge, metres.
+
+    Returns
+    -------
+    keys : (n,) int64
+        :func:`pack_keys` of :func:`cell_index`.
+    """
     return pack_keys(cell_index(points, cell_m))
 
 
 def cell_centers(keys: np.ndarray, cell_m: float) -> np.ndarray:
-    """(n, 3) centres, metres, of the cells with the given (n,) keys."""
+    """The centres of cells.
+
+    Parameters
+    ----------
+    keys : (n,) int64
+        Cell keys (:func:`cell_keys`).
+    cell_m : float
+        Cell edge, metres.
+
+    Returns
+    -------
+    centers : (n, 3) float
+        ``(index + 0.5) · cell_m``, metres.
+    """
     return (unpack_keys(keys) + 0.5) * cell_m
 
 
 def lookup(sorted_keys: np.ndarray, query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Find query keys among sorted unique keys.
+
+    Parameters
+    ----------
+    sorted_keys : (k,) int64
+        Ascending, unique (may be empty).
+    query : (n,) int64
 
     Returns
     -------
@@ -258,6 +311,11 @@ def surface_counts(keys: np.ndarray, surface: np.ndarray, cell_m: float,
         Cell edge, metres.
     tolerance_m : float
         The ground truth's position tolerance, metres.
+
+    Returns
+    -------
+    counts : (k,) int64
+        Samples per cell of ``keys`` (0 for a cell no sample may lie in).
     """
     reach, _ = reach_keys(check_points(surface, "ground-truth surface"), cell_m, tolerance_m)
     skeys, scounts = np.unique(reach, return_counts=True)
@@ -392,7 +450,18 @@ class OccupancyGrid(SpatialModel):
         return (self.counts >= 1) & (self.counts >= self.occupied_fraction * self.n_max)
 
     def count(self, points: np.ndarray) -> np.ndarray:
-        """(n,) int64 number of the cloud's points in each query point's cell."""
+        """The number of the cloud's points in each query point's cell.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Query points, world frame, metres.
+
+        Returns
+        -------
+        (n,) int64
+            0 for an empty cell.
+        """
         pos, found = lookup(self.keys, cell_keys(check_points(points, "query points"),
                                                  self.cell_m))
         return np.where(found, self.counts[pos] if len(self.keys) else 0, 0)
@@ -420,7 +489,18 @@ class OccupancyGrid(SpatialModel):
         return (counts >= 1) & (counts >= self.occupied_fraction * n_max)
 
     def occupied(self, points: np.ndarray) -> np.ndarray:
-        """(n,) bool: whether each query point's cell is occupied."""
+        """Whether each query point's cell is occupied.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Query points, world frame, metres.
+
+        Returns
+        -------
+        (n,) bool
+            :attr:`occupied_cells` of the point's cell; False for an empty one.
+        """
         pos, found = lookup(self.keys, cell_keys(check_points(points, "query points"),
                                                  self.cell_m))
         return found & (self.occupied_cells[pos] if len(self.keys) else False)

@@ -56,7 +56,14 @@ class Matching:
         return int(np.count_nonzero(self.item < 0))
 
     def matched_points(self) -> dict:
-        """Matched points per evaluated item, ``{name: int}`` in rig order."""
+        """Matched points per evaluated item.
+
+        Returns
+        -------
+        dict of str to int
+            Per evaluated item, in rig order, the sensor points matched to it
+            (frame and reflector left out).
+        """
         counts = np.bincount(self.item[self.item >= 0], minlength=len(self.names))
         return {n: int(c) for n, c, e in zip(self.names, counts, self.evaluated) if e}
 

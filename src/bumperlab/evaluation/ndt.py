@@ -170,5 +170,16 @@ class NDTMap(SpatialModel):
         return best
 
     def occupied(self, points: np.ndarray) -> np.ndarray:
-        """(n,) bool: likelihood at least :attr:`threshold`."""
+        """Whether each point lies inside some nearby cell's Gaussian.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            World frame, metres.
+
+        Returns
+        -------
+        (n,) bool
+            :meth:`likelihood` at least :attr:`threshold`.
+        """
         return self.likelihood(points) >= self.threshold

@@ -19,7 +19,18 @@ from bumperlab.errors import InputError
 
 
 def rate(numerator: int, denominator: int) -> float | None:
-    """``numerator / denominator`` as a float, ``None`` when the denominator is 0."""
+    """A rate, ``None`` where it is undefined.
+
+    Parameters
+    ----------
+    numerator, denominator : int
+        Counts (e.g. Tp and Tp + Fn).
+
+    Returns
+    -------
+    float or None
+        ``numerator / denominator``; ``None`` when the denominator is 0.
+    """
     return float(numerator) / float(denominator) if denominator else None
 
 

@@ -122,7 +122,13 @@ class VisibleSurface:
     beam_index: np.ndarray = field(default=None, repr=False)
 
     def cloud(self) -> PointCloud:
-        """All visible points as a point cloud seen from ``origin``."""
+        """All visible points as a point cloud.
+
+        Returns
+        -------
+        PointCloud
+            :attr:`points` (metres, world frame), origin :attr:`origin`.
+        """
         return PointCloud(self.points, self.origin)
 
 
@@ -171,11 +177,24 @@ class TestPoints:
     negative_source: np.ndarray = field(default=None, repr=False)
 
     def n_positive(self) -> np.ndarray:
-        """(len(names),) int positive test points per item."""
+        """Positive test points per item.
+
+        Returns
+        -------
+        (len(names),) int64
+            Counts in the order of :attr:`names`.
+        """
         return np.bincount(self.positive_item, minlength=len(self.names))
 
     def n_negative(self) -> np.ndarray:
-        """(len(names),) int negative test points per item."""
+        """Negative test points per item.
+
+        Returns
+        -------
+        (len(names),) int64
+            Counts in the order of :attr:`names` (after dropping the
+            negatives that are not free space).
+        """
         return np.bincount(self.negative_item, minlength=len(self.names))
 
 

@@ -35,7 +35,19 @@ def _build(model: str, *, distance_m: float, lateral_m: float, yaw_rad: float, s
 
 
 def rig_pose(rig) -> np.ndarray:
-    """(x, y, yaw) of a placed rig's frame (its ``T_world_rig``), metres and radians."""
+    """The pose of a placed rig's frame in the floor plane.
+
+    Parameters
+    ----------
+    rig : bumperlab.rig.items.Rig
+        Its ``T_world_rig`` is read.
+
+    Returns
+    -------
+    (3,) float
+        x and y of the frame's origin (metres) and its yaw about z
+        (``atan2(T[1, 0], T[0, 0])``, radians), world frame.
+    """
     T = np.asarray(rig.T_world_rig, float)
     return np.array([T[0, 3], T[1, 3], np.arctan2(T[1, 0], T[0, 0])])
 

@@ -41,5 +41,12 @@ class GroundTruth:
         return self.rig.test_items
 
     def position_sigma_m(self) -> float:
-        """1-σ radius of the position uncertainty, metres."""
+        """1-σ radius of the position uncertainty.
+
+        Returns
+        -------
+        float
+            ``sqrt(σx² + σy²)`` from ``pose_covariance``, metres; 0 for
+            ``exact``.
+        """
         return float(np.sqrt(np.trace(np.asarray(self.pose_covariance)[:2, :2])))

@@ -81,6 +81,20 @@ def require_bright(points: BeamPoints, *, threshold: float = REFLECTOR_INTENSITY
                    source: str = "scan") -> list[np.ndarray]:
     """:func:`bright_runs`, refusing a scan without any.
 
+    Parameters
+    ----------
+    points : BeamPoints
+    threshold : float
+        Least intensity of a reflector return (a white Lambertian surface
+        face on returns 1).
+    source : str
+        Names the scan in the message.
+
+    Returns
+    -------
+    runs : list of (m,) int
+        As :func:`bright_runs` (default ``max_jump_m``); never empty.
+
     Raises
     ------
     InputError

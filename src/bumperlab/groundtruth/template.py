@@ -106,7 +106,20 @@ def _compact(sections, among: np.ndarray, section_part: np.ndarray, bounds: np.n
 
 
 def segment_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance of (n, 2) points to the nearest of (k, 2, 2) segments, (n,)."""
+    """Distance of points to the nearest of a set of segments, in the plane.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+        Metres.
+    segments : (k, 2, 2) float
+        End points ``segments[i, 0]`` and ``segments[i, 1]``, metres (k >= 1).
+
+    Returns
+    -------
+    (n,) float
+        Metres: to the nearest point of any segment (its ends included).
+    """
     a, b = segments[:, 0], segments[:, 1]
     ab = b - a
     t = np.einsum("nkj,kj->nk", points[:, None, :] - a[None], ab) / np.maximum(

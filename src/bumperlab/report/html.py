@@ -105,7 +105,23 @@ def _view3d(view: dict, title: str, div_id: str) -> str:
 
 
 def build_report(campaign_dir: str | Path) -> str:
-    """The report's HTML text for a campaign folder."""
+    """The report's HTML text for a campaign folder.
+
+    Parameters
+    ----------
+    campaign_dir : str or Path
+        Holds ``summary.json`` and ``scenes/<name>/results.json`` (plus each
+        sensor's PNG images and an optional ``view3d.json``); scene folders
+        without ``results.json`` are skipped.
+
+    Returns
+    -------
+    str
+        One self-contained HTML page: plotly.js embedded once, the TPR and
+        FPR table per distance, the TPR-against-distance plot, and per scene
+        its bumper decision, 8-bit images (base64) and 3D view. The same
+        folder gives the same text.
+    """
     from plotly.offline import get_plotlyjs
 
     d = Path(campaign_dir)
@@ -153,5 +169,18 @@ def build_report(campaign_dir: str | Path) -> str:
 
 
 def write_report(campaign_dir: str | Path, path: str | Path) -> Path:
-    """Write :func:`build_report` to ``path`` atomically."""
+    """Write :func:`build_report` to ``path`` atomically.
+
+    Parameters
+    ----------
+    campaign_dir : str or Path
+        As in :func:`build_report`.
+    path : str or Path
+        The HTML file to write (replaced whole or not at all).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     return write_text_atomic(path, build_report(campaign_dir))

@@ -11,10 +11,24 @@ SENSOR_ORDER = ("trinocular", "stereo", "kinect", "tof", "lidar2d")
 def table_rows(summary: dict, metric: str, distance_m: float, objects=OBJECTS) -> list[dict]:
     """One table: a row per sensor, a cell per object.
 
+    Parameters
+    ----------
+    summary : dict
+        A campaign's ``summary.json``: ``rows`` of ``sensor``, ``kind``,
+        ``object``, ``distance_m`` and ``<metric>_mean`` / ``<metric>_std``.
+    metric : {"tpr", "fpr"}
+    distance_m : float
+        Rows at exactly this distance (metres) are used.
+    objects : sequence of str
+        Columns (default A–F).
+
     Returns
     -------
     rows : list of dict
-        ``{"sensor": kind, "cells": {obj: {"mean", "std", "thesis"}}}``.
+        ``{"sensor": name, "cells": {obj: {"mean", "std", "thesis"}}}``,
+        sensors ordered by kind (:data:`SENSOR_ORDER`, others last) then
+        name; ``mean``/``std`` None where the summary has no row, ``thesis``
+        :func:`~bumperlab.report.thesis.thesis_value` for the sensor's kind.
     """
     by, kind_of = {}, {}
     for r in summary["rows"]:
@@ -38,18 +52,51 @@ def table_rows(summary: dict, metric: str, distance_m: float, objects=OBJECTS) -
 
 
 def distances(summary: dict) -> list[float]:
+    """The distances a summary holds rows for.
+
+    Parameters
+    ----------
+    summary : dict
+        A campaign's ``summary.json`` (its ``rows``' ``distance_m``).
+
+    Returns
+    -------
+    list of float
+        Each distance once, metres, ascending.
+    """
     return sorted({r["distance_m"] for r in summary["rows"]})
 
 
 def format_cell(cell: dict) -> str:
-    """``0.83±0.05 (.83)``; ``–`` where undefined."""
+    """One table cell as text.
+
+    Parameters
+    ----------
+    cell : dict
+        ``mean``, ``std`` and ``thesis``, floats or None (:func:`table_rows`).
+
+    Returns
+    -------
+    str
+        ``"0.83±0.05 (0.83)"``: mean±σ to two decimals (``–`` when ``mean``
+        is None), then the thesis value in brackets when there is one.
+    """
     m = "–" if cell["mean"] is None else f"{cell['mean']:.2f}±{cell['std']:.2f}"
     t = "" if cell["thesis"] is None else f" ({cell['thesis']:.2f})"
     return m + t
 
 
 def print_tables(summary: dict, *, console=None) -> None:
-    """Print every table with rich (thesis values in brackets)."""
+    """Print every table with rich (thesis values in brackets).
+
+    Parameters
+    ----------
+    summary : dict
+        A campaign's ``summary.json``.
+    console : rich.console.Console, optional
+        Where to print (default a new Console on standard output); one
+        table per metric (TPR, FPR) and distance.
+    """
     from rich.console import Console
     from rich.table import Table
 

@@ -19,7 +19,23 @@ THESIS_TABLES = {
 
 
 def thesis_value(metric: str, distance_m: float, sensor_kind: str, obj: str):
-    """The thesis' mean value, or None where it has none (7 m, other items)."""
+    """The thesis' mean value, or None where it has none (7 m, other items).
+
+    Parameters
+    ----------
+    metric : {"tpr", "fpr"}
+    distance_m : float
+        Metres; the thesis tabulates 3 and 5 m only.
+    sensor_kind : str
+        ``"kinect"``, ``"tof"`` or ``"trinocular"`` (others have none).
+    obj : str
+        Item letter, one of :data:`OBJECTS` (A–F).
+
+    Returns
+    -------
+    float or None
+        The value of :data:`THESIS_TABLES`, a rate in [0, 1].
+    """
     table = THESIS_TABLES.get((metric, float(distance_m)), {}).get(sensor_kind)
     if table is None or obj not in OBJECTS:
         return None

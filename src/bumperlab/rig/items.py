@@ -40,23 +40,68 @@ class RigItem:
     evaluated: bool = True
 
     def to_mesh(self) -> trimesh.Trimesh:
-        """All parts as one mesh (world frame)."""
+        """All parts as one mesh.
+
+        Returns
+        -------
+        trimesh.Trimesh
+            The parts' meshes (default tolerance,
+            :data:`~bumperlab.rig.primitives.MESH_TOLERANCE_M`) concatenated,
+            world frame, metres.
+        """
         return trimesh.util.concatenate([p.to_mesh() for p in self.parts])
 
     def distance(self, points: np.ndarray) -> np.ndarray:
-        """Distance of (n, 3) points to the item's nearest surface, metres."""
+        """Distance of points to the item's nearest surface.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            World frame, metres.
+
+        Returns
+        -------
+        (n,) float
+            Metres: the smallest of the parts' unsigned distances (0 on a
+            surface; points inside a part get their depth below its surface).
+        """
         return np.min([p.distance(points) for p in self.parts], axis=0)
 
     def bounds(self) -> np.ndarray:
-        """Axis-aligned bounding box of all parts, (2, 3) float, metres."""
+        """Axis-aligned bounding box of all parts.
+
+        Returns
+        -------
+        (2, 3) float
+            ``[min xyz, max xyz]`` over the parts' boxes, world frame, metres.
+        """
         b = np.stack([p.bounds() for p in self.parts])
         return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
 
     def transformed(self, T) -> "RigItem":
-        """The same item with every part moved by the rigid 4x4 transform ``T``."""
+        """The same item with every part moved by a rigid transform.
+
+        Parameters
+        ----------
+        T : (4, 4) float
+            Rigid transform, applied on the left (new = T · old).
+
+        Returns
+        -------
+        RigItem
+            Name, description, surface and ``evaluated`` unchanged.
+        """
         return replace(self, parts=tuple(p.transformed(T) for p in self.parts))
 
     def to_dict(self) -> dict:
+        """The item as plain JSON data.
+
+        Returns
+        -------
+        dict
+            ``name``, ``description``, ``surface``, ``evaluated`` and
+            ``parts`` (each part's ``to_dict()``; metres).
+        """
         return {"name": self.name, "description": self.description, "surface": self.surface,
                 "evaluated": self.evaluated, "parts": [p.to_dict() for p in self.parts]}
 
@@ -86,7 +131,23 @@ class Rig:
     reflector_offset: tuple | None = None
 
     def item(self, name: str) -> RigItem:
-        """The item called ``name``; KeyError if there is none."""
+        """The item called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            An item's name (``"A"``, ``"frame"``, ...).
+
+        Returns
+        -------
+        RigItem
+            The first item of that name.
+
+        Raises
+        ------
+        KeyError
+            No item has that name.
+        """
         for it in self.items:
             if it.name == name:
                 return it

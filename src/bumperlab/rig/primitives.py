@@ -97,7 +97,19 @@ class Cylinder:
     kind: str = field(default="cylinder", init=False)
 
     def to_mesh(self, tolerance_m: float = MESH_TOLERANCE_M) -> trimesh.Trimesh:
-        """Closed triangle mesh of the cylinder (world frame)."""
+        """Closed triangle mesh of the cylinder.
+
+        Parameters
+        ----------
+        tolerance_m : float
+            Largest distance of the polygonal side from the round surface,
+            metres (:func:`sections_for`).
+
+        Returns
+        -------
+        trimesh.Trimesh
+            World frame, metres; flat end caps.
+        """
         T = np.eye(4)
         T[:3, :3] = _frame_from_axis(np.asarray(self.axis, float))
         T[:3, 3] = self.center
@@ -106,7 +118,18 @@ class Cylinder:
                                          transform=T)
 
     def distance(self, points: np.ndarray) -> np.ndarray:
-        """Unsigned distance of (n, 3) points to the cylinder's surface, metres."""
+        """Unsigned distance of points to the cylinder's surface (side or end caps).
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            World frame, metres.
+
+        Returns
+        -------
+        (n,) float
+            Metres; inside the solid, the distance to the nearest face.
+        """
         a = np.asarray(self.axis, float)
         a = a / np.linalg.norm(a)
         rel = np.asarray(points, float) - np.asarray(self.center, float)
@@ -119,7 +142,14 @@ class Cylinder:
         return np.abs(outside + inside)
 
     def bounds(self) -> np.ndarray:
-        """Axis-aligned bounding box, (2, 3) float: [min xyz, max xyz], metres."""
+        """Axis-aligned bounding box of the exact cylinder.
+
+        Returns
+        -------
+        (2, 3) float
+            ``[min xyz, max xyz]``, metres: per axis ``length/2·|a_i| +
+            radius·sqrt(1 − a_i²)`` about the centre (``a`` the unit axis).
+        """
         a = np.asarray(self.axis, float)
         a = a / np.linalg.norm(a)
         half = 0.5 * self.length * np.abs(a) + self.radius * np.sqrt(np.clip(1.0 - a * a, 0, 1))
@@ -127,13 +157,37 @@ class Cylinder:
         return np.stack([c - half, c + half])
 
     def transformed(self, T) -> "Cylinder":
-        """The same cylinder moved by the rigid 4x4 transform ``T``."""
+        """The same cylinder moved by a rigid transform.
+
+        Parameters
+        ----------
+        T : (4, 4) float
+            Rigid transform (new = T · old).
+
+        Returns
+        -------
+        Cylinder
+            Centre and axis transformed; radius and length unchanged.
+
+        Raises
+        ------
+        ValueError
+            ``T`` not 4x4.
+        """
         T = _rigid(T)
         c = T[:3, :3] @ np.asarray(self.center, float) + T[:3, 3]
         a = T[:3, :3] @ np.asarray(self.axis, float)
         return Cylinder(tuple(map(float, c)), tuple(map(float, a)), self.radius, self.length)
 
     def to_dict(self) -> dict:
+        """The cylinder as plain JSON data.
+
+        Returns
+        -------
+        dict
+            ``shape`` ("cylinder"), ``center`` and ``axis`` (lists of 3),
+            ``radius`` and ``length``; floats, metres.
+        """
         return {"shape": "cylinder", "center": list(map(float, self.center)),
                 "axis": list(map(float, self.axis)), "radius": float(self.radius),
                 "length": float(self.length)}
@@ -156,11 +210,33 @@ class Box:
     kind: str = field(default="box", init=False)
 
     def to_mesh(self, tolerance_m: float = MESH_TOLERANCE_M) -> trimesh.Trimesh:
-        """Closed triangle mesh of the box (exact, world frame)."""
+        """Closed triangle mesh of the box (exact: 12 triangles).
+
+        Parameters
+        ----------
+        tolerance_m : float
+            Not used (a box's mesh is exact); accepted like every primitive's.
+
+        Returns
+        -------
+        trimesh.Trimesh
+            World frame, metres.
+        """
         return trimesh.creation.box(extents=self.size, transform=np.asarray(self.pose, float))
 
     def distance(self, points: np.ndarray) -> np.ndarray:
-        """Unsigned distance of (n, 3) points to the box's surface, metres."""
+        """Unsigned distance of points to the box's surface.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            World frame, metres.
+
+        Returns
+        -------
+        (n,) float
+            Metres; inside the box, the distance to the nearest face.
+        """
         T = np.asarray(self.pose, float)
         local = (np.asarray(points, float) - T[:3, 3]) @ T[:3, :3]
         q = np.abs(local) - np.asarray(self.size, float) / 2.0
@@ -169,16 +245,41 @@ class Box:
         return np.abs(outside + inside)
 
     def bounds(self) -> np.ndarray:
-        """Axis-aligned bounding box, (2, 3) float: [min xyz, max xyz], metres."""
+        """Axis-aligned bounding box of the (possibly turned) box.
+
+        Returns
+        -------
+        (2, 3) float
+            ``[min xyz, max xyz]``, metres: the centre ± ``|R| · size/2``.
+        """
         T = np.asarray(self.pose, float)
         half = np.abs(T[:3, :3]) @ (np.asarray(self.size, float) / 2.0)
         return np.stack([T[:3, 3] - half, T[:3, 3] + half])
 
     def transformed(self, T) -> "Box":
-        """The same box moved by the rigid 4x4 transform ``T``."""
+        """The same box moved by a rigid transform.
+
+        Parameters
+        ----------
+        T : (4, 4) float
+            Rigid transform (new pose = T · pose).
+
+        Returns
+        -------
+        Box
+            Same size.
+        """
         return Box(pose_tuple(_rigid(T) @ np.asarray(self.pose, float)), self.size)
 
     def to_dict(self) -> dict:
+        """The box as plain JSON data.
+
+        Returns
+        -------
+        dict
+            ``shape`` ("box"), ``pose`` (4x4 nested lists) and ``size``
+            (list of 3); floats, metres.
+        """
         return {"shape": "box", "pose": np.asarray(self.pose, float).tolist(),
                 "size": list(map(float, self.size))}
 
@@ -200,8 +301,21 @@ class Tube:
     kind: str = field(default="tube", init=False)
 
     def to_mesh(self, tolerance_m: float = MESH_TOLERANCE_M) -> trimesh.Trimesh:
-        """Closed triangle mesh (world frame).
+        """Closed triangle mesh of the tube.
 
+        Parameters
+        ----------
+        tolerance_m : float
+            Largest distance of the polygonal cross-section from the circle,
+            metres (:func:`sections_for`).
+
+        Returns
+        -------
+        trimesh.Trimesh
+            World frame, metres; normals fixed to point outwards.
+
+        Notes
+        -----
         One polygonal prism per segment, the cross-section frame carried along
         the path by parallel transport; consecutive prisms meet in a mitred
         ring (the circle of the incoming segment projected along it onto the
@@ -249,6 +363,16 @@ class Tube:
         The solid is the union of the segments' capsules, except that the two
         free ends are flat discs perpendicular to the end segments (as in
         :meth:`to_mesh`).
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            World frame, metres.
+
+        Returns
+        -------
+        (n,) float
+            Metres.
         """
         P = np.asarray(self.path, float)
         X = np.asarray(points, float).reshape(-1, 3)
@@ -273,18 +397,43 @@ class Tube:
         return np.abs(signed)
 
     def bounds(self) -> np.ndarray:
-        """Axis-aligned bounding box, (2, 3) float (the centre line's box grown
-        by the radius: exact or slightly large at the flat ends)."""
+        """Axis-aligned bounding box of the tube.
+
+        Returns
+        -------
+        (2, 3) float
+            ``[min xyz, max xyz]``, metres: the centre line's box grown by the
+            radius (exact, or slightly large at the flat ends).
+        """
         P = np.asarray(self.path, float)
         return np.stack([P.min(axis=0) - self.radius, P.max(axis=0) + self.radius])
 
     def transformed(self, T) -> "Tube":
-        """The same tube moved by the rigid 4x4 transform ``T``."""
+        """The same tube moved by a rigid transform.
+
+        Parameters
+        ----------
+        T : (4, 4) float
+            Rigid transform (each path point p becomes T · p).
+
+        Returns
+        -------
+        Tube
+            Same radius.
+        """
         T = _rigid(T)
         P = np.asarray(self.path, float) @ T[:3, :3].T + T[:3, 3]
         return Tube(tuple(tuple(map(float, p)) for p in P), self.radius)
 
     def to_dict(self) -> dict:
+        """The tube as plain JSON data.
+
+        Returns
+        -------
+        dict
+            ``shape`` ("tube"), ``path`` ((n, 3) nested lists) and
+            ``radius``; floats, metres.
+        """
         return {"shape": "tube", "path": np.asarray(self.path, float).tolist(),
                 "radius": float(self.radius)}
 
@@ -293,5 +442,14 @@ Primitive = Cylinder | Box | Tube
 
 
 def pose_tuple(T: np.ndarray) -> tuple:
-    """A 4x4 array as nested tuples, so frozen dataclasses stay hashable."""
+    """A 4x4 array as nested tuples, so frozen dataclasses stay hashable.
+
+    Parameters
+    ----------
+    T : (4, 4) array_like
+
+    Returns
+    -------
+    tuple of 4 tuples of 4 float
+    """
     return tuple(tuple(float(v) for v in row) for row in np.asarray(T, float))

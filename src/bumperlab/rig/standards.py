@@ -133,7 +133,15 @@ class TestPiece:
         return Box(pose_tuple(T @ make_pose(translation=(0.0, 0.0, dz / 2.0))), (dx, dy, dz))
 
     def dimensions_text(self) -> str:
-        """Dimensions as a person writes them, e.g. ``"Ø200 x 600 mm"``."""
+        """Dimensions as a person writes them.
+
+        Returns
+        -------
+        str
+            Whole millimetres: ``"Ø200 x 600 mm"`` (lying cylinder: diameter
+            x length), ``"Ø70 x 400 mm"`` (standing: diameter x height) or
+            ``"500 x 500 mm plate, 10 mm thick"`` (width x height).
+        """
         mm = [round(1000.0 * float(v)) for v in self.size_m]
         if self.shape == "lying-cylinder":
             return f"Ø{mm[0]} x {mm[1]} mm"
@@ -245,7 +253,22 @@ def standard_pieces(name: str) -> list[TestPiece]:
 
 
 def case_name(piece: TestPiece, angle_rad: float, position: str) -> str:
-    """Item name of one test case: ``lying-centre``, ``lying45-left``, ..."""
+    """Item name of one test case.
+
+    Parameters
+    ----------
+    piece : TestPiece
+    angle_rad : float
+        The piece's turn to the path, radians.
+    position : str
+        A key of :data:`POSITIONS`.
+
+    Returns
+    -------
+    str
+        ``<piece.name><degrees>-<position>``, the degrees rounded and left
+        out at 0: ``lying-centre``, ``lying45-left``, ...
+    """
     deg = int(round(np.rad2deg(angle_rad)))
     return f"{piece.name}{deg if deg else ''}-{position}"
 

@@ -69,6 +69,18 @@ INF_COST = (1 << 22) - 1
 def describe_invalid(bits: int) -> list[str]:
     """Names of the reasons set in ``bits`` (one pixel's ``invalid`` value).
 
+    Parameters
+    ----------
+    bits : int
+        One pixel's reason bits (an element of ``DisparityMap.invalid``,
+        uint8 or int); 0 = valid.
+
+    Returns
+    -------
+    list of str
+        The :data:`INVALID_REASONS` names of the set bits, in bit order;
+        empty for 0.
+
     Examples
     --------
     >>> describe_invalid(LR_CHECK | UNIQUENESS)

@@ -102,7 +102,20 @@ def disparity_range(focal_px: float, baseline_m: float, min_distance_m: float = 
 
 
 def check_range(min_disparity: int, num_disparities: int) -> None:
-    """Raise InputError for a disparity range no kernel can search."""
+    """Raise InputError for a disparity range no kernel can search.
+
+    Parameters
+    ----------
+    min_disparity : int
+        Smallest disparity searched, pixels; must be >= 0.
+    num_disparities : int
+        Disparities searched; must be in ``1 … MAX_DISPARITIES`` (512).
+
+    Raises
+    ------
+    InputError
+        Either value out of range.
+    """
     if int(min_disparity) < 0 or not 1 <= int(num_disparities) <= MAX_DISPARITIES:
         raise InputError(f"disparity range: need min_disparity >= 0 and 1 <= num_disparities "
                          f"<= {MAX_DISPARITIES}, got {min_disparity}, {num_disparities}")
@@ -110,13 +123,42 @@ def check_range(min_disparity: int, num_disparities: int) -> None:
 
 @njit(cache=True, inline="always")
 def is_unique(c1, c2, ratio):
-    """Uniqueness: True when (C2 − C1)/C1 >= ratio and C2 > C1 (no tie)."""
+    """Uniqueness (thesis eq. 2.5): whether the best cost stands out from the runner-up.
+
+    Parameters
+    ----------
+    c1 : int or float
+        Best window cost C1 (>= 0, cost units).
+    c2 : int or float
+        Best cost outside ±1 of the winner, C2 (same units).
+    ratio : float
+        Least relative margin (C2 − C1) / C1, a fraction (0.2 = 20 %).
+
+    Returns
+    -------
+    bool
+        True when ``C2 − C1 >= ratio · C1`` and ``C2 > C1`` (a tie is never
+        unique; with C1 = 0 any C2 > 0 is).
+    """
     return c2 > c1 and (c2 - c1) >= ratio * c1
 
 
 @njit(cache=True, inline="always")
 def parabola_offset(cm, c0, cp):
-    """Sub-pixel offset of the parabola vertex through (−1, cm), (0, c0), (1, cp)."""
+    """Sub-pixel offset of the parabola vertex through (−1, cm), (0, c0), (1, cp).
+
+    Parameters
+    ----------
+    cm, c0, cp : int or float
+        Costs at disparity d − 1, d and d + 1 (any one unit).
+
+    Returns
+    -------
+    float
+        Offset of the vertex from d, pixels of disparity, clipped to
+        [−0.5, 0.5]; 0.0 where the three costs are not convex
+        (``cm − 2·c0 + cp <= 0``).
+    """
     den = float(cm) - 2.0 * float(c0) + float(cp)
     if den <= 0.0:
         return 0.0
@@ -130,6 +172,20 @@ def exclusion_window(slots: int, dtype, inf: int) -> np.ndarray:
     :func:`decide_pixels` reads it shifted so that the centre falls on the
     winner's slot: raising every cost to it leaves the costs outside ±1 of
     the winner.
+
+    Parameters
+    ----------
+    slots : int
+        Disparity slots of a cost row (``Dc``), >= 1.
+    dtype : numpy dtype
+        The costs' type (uint8, int16 or int32).
+    inf : int
+        The type's "no candidate" cost.
+
+    Returns
+    -------
+    excl : (2·slots + 1,) ``dtype``
+        0 everywhere but ``inf`` at indices ``slots − 1 … slots + 1``.
     """
     excl = np.zeros(2 * slots + 1, dtype)
     excl[slots - 1:slots + 2] = inf
@@ -137,8 +193,31 @@ def exclusion_window(slots: int, dtype, inf: int) -> np.ndarray:
 
 
 def row_workspace(D: int, dtype, inf: int, width: int):
-    """The buffers :func:`finish_row` works in: (kidx, scratch, rbest, best);
-    ``dtype`` is the costs' type."""
+    """The buffers :func:`finish_row` works in.
+
+    Parameters
+    ----------
+    D : int
+        Disparities of the cost rows.
+    dtype : numpy dtype
+        The costs' type.
+    inf : int
+        Its "no candidate" cost (unused: the buffers are filled by the
+        kernels; kept so every caller passes one signature).
+    width : int
+        Pixels per row, ``w``.
+
+    Returns
+    -------
+    kidx : (D,) int16
+        ``D − 1 … 0``: the disparity index of each slot.
+    scratch : (D,) int16
+        Uninitialised work space.
+    rbest : (w + D,) ``dtype``
+        Uninitialised: each target slot's best cost.
+    best : (w,) ``dtype``
+        Uninitialised: each pixel's best cost.
+    """
     kidx = np.arange(D - 1, -1, -1).astype(np.int16)
     return kidx, np.empty(D, np.int16), np.empty(width + D, dtype), np.empty(width, dtype)
 
@@ -283,6 +362,30 @@ def refined_disparity(cm, c0, cp, k, j0, D, dmin, subpixel, inf):
     """Disparity index ``k`` as a disparity, with the sub-pixel parabola when both
     neighbours exist.
 
+    Parameters
+    ----------
+    cm, c0, cp : int
+        Costs of disparity index k − 1, k and k + 1 (slots j + 1, j, j − 1).
+    k : int
+        Disparity index of the winner (d = dmin + k).
+    j0 : int
+        First existing slot of the pixel.
+    D : int
+        Disparities searched.
+    dmin : int
+        Smallest disparity, pixels.
+    subpixel : bool
+        Add :func:`parabola_offset` where both neighbours are candidates.
+    inf : int
+        The costs' "no candidate" value.
+
+    Returns
+    -------
+    float
+        ``dmin + k`` (+ the parabola offset in [−0.5, 0.5]), pixels.
+
+    Notes
+    -----
     ``c0`` is the cost of slot ``j = D − 1 − k`` (costs as in
     :func:`finish_row`, slots from ``j0``), ``cm`` and ``cp`` those of slots
     ``j + 1`` (disparity k − 1) and ``j − 1`` (k + 1), read clamped to the

@@ -102,7 +102,18 @@ def _load8(typingctx, arr, offset):
 def pixel_distance(a, b, metric):
     """|a − b| (metric 0, SAD on grey values) or Hamming(a, b) (metric 1, census codes).
 
-    ``a`` and ``b`` are unsigned (uint8 grey values or census codes).
+    Parameters
+    ----------
+    a, b : unsigned int (uint8, uint16 or uint32)
+        Grey values (0–255) or census codes of one type.
+    metric : int
+        0 = absolute difference, 1 = Hamming distance (population count of
+        ``a ^ b``).
+
+    Returns
+    -------
+    int
+        Grey levels (metric 0) or differing bits (metric 1), in ``a``'s type.
     """
     if metric == 0:
         return max(a, b) - min(a, b)
@@ -111,12 +122,24 @@ def pixel_distance(a, b, metric):
 
 @njit(cache=True, inline="always")
 def feature_distance(ref, tgt, yr, xr, yt, xt, metric):
-    """The distance of the kernel features (:func:`kernel_features`, as (planes, h, w)
-    arrays) of pixel (yr, xr) of ``ref`` and (yt, xt) of ``tgt``.
+    """The distance of the kernel features of pixel (yr, xr) of ``ref`` and (yt, xt) of ``tgt``.
 
-    Metric 0: |Δ grey| (SAD); 1: Hamming of census codes; 2: AD-Census planes,
-    the census plane's Hamming distance plus the grey-level plane's |Δ| (the
-    Hamming distance of :func:`ad_census_transform`'s words).
+    Parameters
+    ----------
+    ref, tgt : (planes, h, w) uint8 or uint32
+        :func:`kernel_features` with a leading plane axis (1 plane for SAD and
+        census, 2 for AD-Census).
+    yr, xr, yt, xt : int
+        Pixel (row, column) in ``ref`` and in ``tgt``.
+    metric : int
+        0: |Δ grey| (SAD); 1: Hamming of census codes; 2: AD-Census planes,
+        the census plane's Hamming distance plus the grey-level plane's |Δ|
+        (the Hamming distance of :func:`ad_census_transform`'s words).
+
+    Returns
+    -------
+    int
+        Grey levels (0), bits (1) or bits + grey steps of :data:`AD_STEP` (2).
     """
     if metric == 2:
         return (pixel_distance(ref[0, yr, xr], tgt[0, yt, xt], 1)
@@ -176,9 +199,24 @@ def _census_anchors(pad, r, out):
 def census_offsets(window: int, sparse: bool = False) -> np.ndarray:
     """(dy, dx) of the neighbours a census code compares with its centre.
 
-    ``window`` 3 or 5; all neighbours of the square (8 or 24 bits), or with
-    ``sparse`` the 8 on the square's border at the corners and edge centres
-    (8 bits over a 5x5 support).
+    Parameters
+    ----------
+    window : {3, 5}
+        Side of the square neighbourhood, pixels.
+    sparse : bool
+        Only the 8 neighbours on the square's border at the corners and edge
+        centres (8 bits over a 5x5 support); else every neighbour (8 or 24).
+
+    Returns
+    -------
+    offsets : (n, 2) int64
+        Row and column offsets, pixels, row-major; the first is the code's
+        most significant bit.
+
+    Raises
+    ------
+    InputError
+        ``window`` not 3 or 5.
     """
     if window not in (3, 5):
         raise InputError(f"census window must be 3 or 5, got {window}")
@@ -318,8 +356,18 @@ def _grey_levels(image, out):
 
 
 def census_part(codes: np.ndarray) -> np.ndarray:
-    """The 8-bit census code of AD-Census features (uint8): plane 0 of
-    :func:`ad_census_planes` (a view), or the low byte of :func:`ad_census_transform`'s words."""
+    """The 8-bit census code of AD-Census features.
+
+    Parameters
+    ----------
+    codes : (2, h, w) uint8 or (h, w) uint32
+        :func:`ad_census_planes` or :func:`ad_census_transform` output.
+
+    Returns
+    -------
+    census : (h, w) uint8
+        Plane 0 of the planes (a view), or the low byte of each word (a copy).
+    """
     if codes.ndim == 3:
         return codes[0]
     codes = np.ascontiguousarray(codes, np.uint32)
@@ -332,8 +380,28 @@ def kernel_features(image: np.ndarray, cost: str, *, census_window: int = 5,
                     census_pattern: str = "full") -> np.ndarray:
     """What the window kernel compares per pixel.
 
-    Grey values (``sad``) or census codes, (h, w); for ``ad-census`` the
-    (2, h, w) byte planes of :func:`ad_census_planes`.
+    Parameters
+    ----------
+    image : (h, w) uint8
+        Grey image.
+    cost : {"sad", "census", "ad-census"}
+        A key of :data:`KERNEL_COSTS`.
+    census_window : {3, 5}
+        Census neighbourhood side, pixels.
+    census_pattern : {"full", "sparse"}
+        Every neighbour, or the 8 border anchors (:func:`census_offsets`).
+
+    Returns
+    -------
+    features : (h, w) uint8 or uint32, or (2, h, w) uint8
+        ``image`` itself for ``sad``; census codes (:func:`census_transform`)
+        for ``census``; the byte planes of :func:`ad_census_planes` for
+        ``ad-census``.
+
+    Raises
+    ------
+    InputError
+        Unknown cost.
     """
     if cost not in KERNEL_COSTS:
         raise InputError(f"cost must be one of {', '.join(KERNEL_COSTS)}, got {cost!r}")
@@ -345,7 +413,21 @@ def kernel_features(image: np.ndarray, cost: str, *, census_window: int = 5,
 
 
 def per_pixel_max(cost: str, census_window: int = 5, census_pattern: str = "full") -> int:
-    """The largest per-pixel distance of a kernel cost (SAD 255; census its bits)."""
+    """The largest per-pixel distance of a kernel cost.
+
+    Parameters
+    ----------
+    cost : {"sad", "census", "ad-census"}
+    census_window : {3, 5}
+    census_pattern : {"full", "sparse"}
+        The census neighbourhood (ignored for ``sad``).
+
+    Returns
+    -------
+    int
+        255 grey levels for SAD; the census code's bits (8 or 24); for
+        AD-Census those bits plus :data:`AD_LEVELS` (24) grey steps.
+    """
     if cost == "sad":
         return 255
     bits = len(census_offsets(census_window, census_pattern == "sparse"))
@@ -360,6 +442,19 @@ def column_dtype(block_size: int, cost: str, census_window: int = 5,
     window: at most 160): the running sums then add and subtract in byte
     lanes, exactly, since their true value never leaves 0–255 (the wrap-around
     of the intermediate steps cancels); else :func:`cost_dtype`'s type.
+
+    Parameters
+    ----------
+    block_size : int
+        Window side, pixels (a column sum adds this many pixel distances).
+    cost, census_window, census_pattern
+        As in :func:`per_pixel_max`.
+
+    Returns
+    -------
+    numpy dtype class
+        ``np.uint8`` when ``block_size · per_pixel_max <= 255``, else
+        :func:`cost_dtype`'s type.
     """
     if block_size * per_pixel_max(cost, census_window, census_pattern) <= 255:
         return np.uint8
@@ -372,6 +467,21 @@ def cost_dtype(block_size: int, cost: str, census_window: int = 5, census_patter
     uint8 (inf 255) when the largest cost is below 255 (census 3x3 on a 5x5
     window: 200), int16 (inf 32767) up to SAD 11x11, else int32; narrower
     lanes vectorise wider.
+
+    Parameters
+    ----------
+    block_size : int
+        Window side, pixels.
+    cost, census_window, census_pattern
+        As in :func:`per_pixel_max`.
+
+    Returns
+    -------
+    dtype : numpy dtype class
+        ``np.uint8``, ``np.int16`` or ``np.int32``.
+    inf : int
+        Its "no candidate" cost: 255, 32767 or :data:`INF_COST`; above the
+        largest window cost ``block_size² · per_pixel_max``.
     """
     top = block_size * block_size * per_pixel_max(cost, census_window, census_pattern)
     if top < INF_COST8:
@@ -388,19 +498,42 @@ SLOT_MULTIPLE = 64
 
 
 def padded_slots(num_disparities: int) -> int:
-    """The slot count of the window kernel's cost rows: D rounded up to :data:`SLOT_MULTIPLE`."""
+    """The slot count of the window kernel's cost rows.
+
+    Parameters
+    ----------
+    num_disparities : int
+        Disparities searched, D >= 1.
+
+    Returns
+    -------
+    int
+        D rounded up to a multiple of :data:`SLOT_MULTIPLE` (64).
+    """
     return -(-int(num_disparities) // SLOT_MULTIPLE) * SLOT_MULTIPLE
 
 
 @njit(cache=True)
 def initial_reasons(mask, edge_mask, r, out_disp, out_bits):
-    """The reasons known before matching, and no disparity yet.
+    """The reasons known before matching, and no disparity yet (in place).
 
-    ``out_bits`` gets ``NO_EDGE`` off ``edge_mask``, ``ORIENTATION`` on
-    ``edge_mask`` but off ``mask``, and ``BORDER`` within ``r`` of any side
-    (so the same in the image grid and in a working frame rotated from it);
-    ``out_disp`` gets nan. Any layout (e.g. a working-frame view of an
-    image-grid array).
+    Parameters
+    ----------
+    mask : (h, w) bool
+        Pixels to be matched.
+    edge_mask : (h, w) bool
+        A superset of ``mask`` (the full dilated edge map; ``mask`` itself
+        when there is no gate).
+    r : int
+        Window radius, pixels.
+    out_disp : (h, w) float32
+        Set to nan everywhere. Any layout (e.g. a working-frame view of an
+        image-grid array).
+    out_bits : (h, w) uint8
+        Set to ``NO_EDGE`` off ``edge_mask``, ``ORIENTATION`` on
+        ``edge_mask`` but off ``mask``, 0 on ``mask``; ``BORDER`` OR-ed in
+        within ``r`` pixels of any side (so the same in the image grid and in
+        a working frame rotated from it). Any layout.
     """
     h, w = mask.shape
     nan = np.float32(np.nan)
@@ -530,6 +663,21 @@ SCRATCH_SHAPES = 2
 def scratch(name: str, shape: tuple, dtype) -> np.ndarray:
     """A work array of this thread, kept from call to call (uninitialised).
 
+    Parameters
+    ----------
+    name : str
+        The caller's name for the buffer.
+    shape : tuple of int
+    dtype : numpy dtype
+
+    Returns
+    -------
+    numpy.ndarray
+        Of that shape and type, contents undefined; the same array again on
+        the next call with the same name, shape and type in this thread.
+
+    Notes
+    -----
     For the kernels' large temporaries (never for what a function returns):
     a fresh array of a megabyte costs ~250 page faults whenever the C heap has
     returned its memory to the system, ~0.1 ms in all, more than the work that
@@ -663,16 +811,47 @@ def window_cost(a: np.ndarray, b: np.ndarray, cost: str) -> float:
 
 @njit(cache=True, inline="always")
 def is_number(bits):
-    """Whether float32 bits (read as uint32) are not nan: the exponent is not all
-    ones, or the mantissa is 0 (a test of integer lanes, which vectorises)."""
+    """Whether float32 bits (read as uint32) are not nan.
+
+    A test of integer lanes, which vectorises: the exponent is not all ones,
+    or the mantissa is 0 (so ±inf count as numbers).
+
+    Parameters
+    ----------
+    bits : uint32
+        The bits of one float32 (``array.view(np.uint32)``).
+
+    Returns
+    -------
+    bool
+        False exactly for the nan bit patterns.
+    """
     return (bits & np.uint32(0x7FFFFFFF)) <= np.uint32(0x7F800000)
 
 
 @njit(cache=True, inline="always")
 def row_numbers(bits, y, x_start, x_end, xs):
-    """Columns of row ``y`` in [x_start, x_end) whose float32 bits are a number, into
-    ``xs`` in increasing order; returns their count. Blocks of 32 are tested at
-    once (the maps are sparse: most blocks hold none)."""
+    """Columns of row ``y`` in [x_start, x_end) whose float32 value is not nan.
+
+    Blocks of 32 are tested at once (the maps are sparse: most blocks hold
+    none).
+
+    Parameters
+    ----------
+    bits : (h, w) uint32
+        A float32 map viewed as uint32 (:func:`is_number`).
+    y : int
+        Row.
+    x_start, x_end : int
+        Half-open column range, pixels.
+    xs : (>= x_end − x_start,) int64
+        Receives the columns in increasing order (its first n entries).
+
+    Returns
+    -------
+    n : int
+        Number of columns written to ``xs``.
+    """
     n = 0
     for xb in range(x_start, x_end, 32):
         xe = min(xb + 32, x_end)

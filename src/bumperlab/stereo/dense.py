@@ -93,7 +93,16 @@ def dense_sad(ref: np.ndarray, tgt: np.ndarray, *, axis: str = "horizontal", min
 
 
 def dense_views(left: np.ndarray, pairs: PairSet, **options):
-    """Both pairs of a trinocular set (see :func:`~bumperlab.stereo.sparse_edge.sparse_edge_views`).
+    """Dense SAD on both pairs of a trinocular set, Left's features computed per axis.
+
+    Parameters
+    ----------
+    left : (h, w) uint8
+        The reference image.
+    pairs : PairSet
+        The Right and/or Up targets with their ranges and calibration.
+    **options
+        Any of :data:`DEFAULTS` (as in :func:`dense_sad`).
 
     Returns
     -------

@@ -225,8 +225,31 @@ def support_filter(fused: FusedDepth, *, focal_px: float, baseline_m: float,
     parallel to the other pair's axis) lands as short, isolated fragments at
     scattered depths. (A line only 1 px wide has at most 2·radius+1 of its
     pixels in a window, fewer than the default ``min_support``.) Only valid
-    pixels are visited, each until it has ``min_support``. Returns the
-    number of pixels dropped.
+    pixels are visited, each until it has ``min_support``.
+
+    Parameters
+    ----------
+    fused : FusedDepth
+        Modified in place: ``inverse_depth`` (1/m) becomes nan and
+        ``rejected`` gets ``FILTERED`` at the dropped pixels.
+    focal_px : float
+        Left–Right focal length, pixels.
+    baseline_m : float
+        Left–Right baseline, metres (with ``focal_px`` it turns
+        ``consistency_px`` into 1/m).
+    min_support : int
+        Fewest pixels of about the same depth, the pixel itself included;
+        <= 1 turns the filter off.
+    radius : int
+        Half-side of the square neighbourhood, pixels.
+    consistency_px : float
+        "About the same depth": within this many Left–Right pixels of
+        disparity.
+
+    Returns
+    -------
+    int
+        The number of pixels dropped.
     """
     if min_support <= 1:
         return 0

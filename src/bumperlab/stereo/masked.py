@@ -24,7 +24,34 @@ def check_match_options(name: str, *, block_size: int, cost: str, census_window:
                         census_pattern: str,
                         uniqueness_ratio: float, lr_tolerance: int, prefilter: str = "none",
                         **_) -> None:
-    """Raise InputError for options no window kernel accepts."""
+    """Raise InputError for options no window kernel accepts.
+
+    Parameters
+    ----------
+    name : str
+        The method's name, for the message.
+    block_size : int
+        Must be odd and >= 1 (pixels).
+    cost : str
+        Must be a key of :data:`~bumperlab.stereo.costs.KERNEL_COSTS`.
+    census_window : int
+        Must be 3 or 5.
+    census_pattern : str
+        Must be one of :data:`~bumperlab.stereo.costs.CENSUS_PATTERNS`.
+    uniqueness_ratio : float
+        Must be >= 0 (a fraction).
+    lr_tolerance : int
+        Must be integral (pixels; < 0 = off).
+    prefilter : str
+        Must be one of :data:`~bumperlab.stereo.preprocess.PREFILTERS`.
+    **_
+        Other options, ignored.
+
+    Raises
+    ------
+    InputError
+        The first option out of range.
+    """
     if not isinstance(block_size, (int, np.integer)) or block_size < 1 or block_size % 2 == 0:
         raise InputError(f"{name}: block_size must be odd and >= 1, got {block_size}")
     if cost not in KERNEL_COSTS:
@@ -51,6 +78,23 @@ def features_for(image: np.ndarray, *, axis: str, cost: str, census_window: int,
     (a rotation permutes a census code's bits the same way in both images, so
     Hamming distances are unchanged); a prefilter runs along the search axis,
     in the working frame.
+
+    Parameters
+    ----------
+    image : (h, w) uint8
+        Image grid.
+    axis : {"horizontal", "vertical"}
+        The pair's search axis.
+    cost, census_window, census_pattern
+        As in :func:`~bumperlab.stereo.costs.kernel_features`.
+    prefilter : {"none", "xsobel", "normalized"}
+        :func:`~bumperlab.stereo.preprocess.prefilter`, applied first.
+
+    Returns
+    -------
+    features : (h, w) or (2, h, w) array
+        :func:`~bumperlab.stereo.costs.kernel_features` in the working frame:
+        (h, w) for the horizontal axis, (w, h) for the vertical one (``image.T[:, ::-1]``).
     """
     if prefilter == "none":
         return to_working(kernel_features(image, cost, census_window=census_window,
@@ -127,7 +171,18 @@ def working_view(array: np.ndarray, axis: str) -> np.ndarray:
     """A view of an image-grid array in the working frame of ``axis`` (no copy).
 
     The same elements as :func:`~bumperlab.stereo.pairs.to_working`, for
-    writing results in place: the first two axes swapped, then the columns
-    reversed (``array.T[:, ::-1]`` of a 2D array) for the vertical axis.
+    writing results in place.
+
+    Parameters
+    ----------
+    array : (h, w, ...) array
+        Image grid; any trailing axes are kept.
+    axis : {"horizontal", "vertical"}
+
+    Returns
+    -------
+    view : (h, w, ...) or (w, h, ...) array
+        ``array`` itself (horizontal), or its first two axes swapped and the
+        columns reversed (``array.T[:, ::-1]`` of a 2D array; vertical).
     """
     return array if axis == "horizontal" else array.swapaxes(0, 1)[:, ::-1]

@@ -103,6 +103,12 @@ def options_from_config(config) -> dict:
 
     Keys left None in the scenario are omitted, so the method's defaults apply.
 
+    Parameters
+    ----------
+    config : TrinocularConfig, StereoConfig or None
+        Any object; its attributes of those names are read (None = no
+        options).
+
     Returns
     -------
     dict
@@ -122,7 +128,26 @@ def options_from_config(config) -> dict:
 
 def pair_ranges(capture: StereoCapture, *, min_distance_m: float, max_distance_m: float,
                 num_disparities: int | None = None) -> tuple[tuple, tuple | None]:
-    """(min_disparity, num_disparities) of the Left–Right and Up–Left pairs."""
+    """(min_disparity, num_disparities) of the Left–Right and Up–Left pairs.
+
+    Parameters
+    ----------
+    capture : StereoCapture
+        Its Left camera's ``fx`` / ``fy`` (pixels) and the baselines
+        ``baseline_lr_m`` / ``baseline_lu_m`` (metres) set the ranges.
+    min_distance_m, max_distance_m : float
+        Distances of interest, metres
+        (:func:`~bumperlab.stereo.constraints.disparity_range`).
+    num_disparities : int, optional
+        Replaces both ranges' count (their minimum is kept).
+
+    Returns
+    -------
+    lr : (int, int)
+        The Left–Right range, pixels.
+    ul : (int, int) or None
+        The Up–Left range; None when the capture has no Up–Left baseline.
+    """
     cam = capture.images["left"].camera
     lr = disparity_range(cam.fx, capture.baseline_lr_m, min_distance_m, max_distance_m)
     ul = None

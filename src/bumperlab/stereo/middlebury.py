@@ -62,6 +62,13 @@ SGBM_BLOCK_SIZE = SPARSE_DEFAULTS["block_size"]
 def load_motorcycle(scale: float = SHIPPED_SCALE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Motorcycle pair as grey images and its ground truth at ``scale``.
 
+    Parameters
+    ----------
+    scale : float
+        Size relative to the Middlebury full size, in (0, 0.25]; below the
+        shipped 0.25 the images are area-downsampled (at least 8 px a side)
+        and the disparities scaled by ``scale / 0.25``.
+
     Returns
     -------
     left, right : (h, w) uint8
@@ -87,7 +94,20 @@ def load_motorcycle(scale: float = SHIPPED_SCALE) -> tuple[np.ndarray, np.ndarra
 
 
 def truth_range(truth: np.ndarray) -> tuple[int, int]:
-    """(min_disparity, num_disparities) covering the ground truth, count rounded to 16."""
+    """The disparity range covering a ground truth.
+
+    Parameters
+    ----------
+    truth : (h, w) float
+        Disparities, pixels; nan or inf = none (at least one finite value).
+
+    Returns
+    -------
+    min_disparity : int
+        ``floor(min truth)``.
+    num_disparities : int
+        ``ceil(max truth) − min_disparity + 1`` rounded up to a multiple of 16.
+    """
     g = truth[np.isfinite(truth)]
     dmin = int(math.floor(g.min()))
     n = int(math.ceil(g.max())) - dmin + 1
@@ -95,20 +115,45 @@ def truth_range(truth: np.ndarray) -> tuple[int, int]:
 
 
 def score(disparity: np.ndarray, truth: np.ndarray) -> dict:
-    """bad2, density (and the 1-px false share) of one disparity map against the truth."""
+    """bad2, density (and the 1-px false share) of one disparity map against the truth.
+
+    Parameters
+    ----------
+    disparity : (h, w) float
+        The method's map, pixels; nan = no output.
+    truth : (h, w) float
+        Ground truth, pixels; nan or inf = none.
+
+    Returns
+    -------
+    dict
+        ``bad2``: share of the output pixels with truth that miss it by more
+        than 2 px (None without any); ``density``: those pixels over all
+        pixels with truth (None without any truth); ``false_1px``: the share more than 1 px off (None
+        without any); ``with_truth``: their count.
+    """
     has = np.isfinite(truth)
     out = np.isfinite(disparity) & has
     n = int(out.sum())
     err = np.abs(disparity[out] - truth[out])
     return {"bad2": float(np.mean(err > 2)) if n else None,
-            "density": n / int(has.sum()),
+            "density": n / int(has.sum()) if has.any() else None,
             "false_1px": float(np.mean(err > 1)) if n else None,
             "with_truth": n}
 
 
 @contextmanager
 def single_thread():
-    """OpenCV and numba on one thread (restored afterwards)."""
+    """OpenCV and numba on one thread (restored afterwards).
+
+    A context manager, for timing.
+
+    Yields
+    ------
+    None
+        Inside the ``with`` block ``cv2.getNumThreads()`` and
+        ``numba.get_num_threads()`` are 1; both are set back on exit.
+    """
     import numba
 
     cv_n = cv2.getNumThreads()

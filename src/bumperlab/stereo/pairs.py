@@ -19,7 +19,13 @@ from bumperlab.stereo.constants import AXES
 
 
 def check_axis(axis: str) -> None:
-    """Raise InputError unless ``axis`` is "horizontal" or "vertical"."""
+    """Raise InputError unless ``axis`` is "horizontal" or "vertical".
+
+    Parameters
+    ----------
+    axis : str
+        A pair's search axis (:data:`~bumperlab.stereo.constants.AXES`).
+    """
     if axis not in AXES:
         raise InputError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
 
@@ -39,11 +45,20 @@ def _rotate(array: np.ndarray, code: int) -> np.ndarray:
 
 
 def to_working(image: np.ndarray, axis: str) -> np.ndarray:
-    """A (h, w) array, or a (planes, h, w) stack of them, in the working frame of
-    ``axis`` (C-contiguous).
+    """An image-grid array in the working frame of ``axis`` (C-contiguous).
 
-    Vertical: ``W = image.T[:, ::-1]`` (each plane), i.e. a 90° clockwise
-    rotation (``cv2.rotate``, vectorised).
+    Parameters
+    ----------
+    image : (h, w) or (planes, h, w) array
+        Any dtype ``cv2.rotate`` takes, and bool and uint32.
+    axis : {"horizontal", "vertical"}
+
+    Returns
+    -------
+    (h, w) or (w, h) array, or (planes, w, h)
+        Horizontal: the array itself (made contiguous). Vertical:
+        ``W = image.T[:, ::-1]`` of each plane, a 90° clockwise rotation, so
+        Left row y becomes working column ``h − 1 − y``.
     """
     if axis == "horizontal":
         return np.ascontiguousarray(image)
@@ -51,7 +66,20 @@ def to_working(image: np.ndarray, axis: str) -> np.ndarray:
 
 
 def from_working(array: np.ndarray, axis: str) -> np.ndarray:
-    """Back from the working frame to the image grid (inverse of :func:`to_working`)."""
+    """Back from the working frame to the image grid (inverse of :func:`to_working`).
+
+    Parameters
+    ----------
+    array : (h, w) or (w, h) array, or a stack of planes
+        In the working frame of ``axis``.
+    axis : {"horizontal", "vertical"}
+
+    Returns
+    -------
+    array
+        On the image grid: ``array`` itself (horizontal), or rotated 90°
+        counter-clockwise (vertical).
+    """
     if axis == "horizontal":
         return array
     return _rotate(array, cv2.ROTATE_90_COUNTERCLOCKWISE)
@@ -59,14 +87,37 @@ def from_working(array: np.ndarray, axis: str) -> np.ndarray:
 
 def points_to_working(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int],
                       axis: str) -> tuple[np.ndarray, np.ndarray]:
-    """Pixel coordinates (row, col) of the image grid in the working frame."""
+    """Pixel coordinates (row, col) of the image grid in the working frame.
+
+    Parameters
+    ----------
+    rows, cols : (n,) int
+        Image-grid pixels.
+    shape : (h, w)
+        The image's shape.
+    axis : {"horizontal", "vertical"}
+
+    Returns
+    -------
+    rows, cols : (n,) int
+        The same pixels in :func:`to_working`'s frame: unchanged
+        (horizontal), or ``(col, h − 1 − row)`` (vertical).
+    """
     if axis == "horizontal":
         return rows, cols
     return cols, shape[0] - 1 - rows
 
 
 def check_pair(ref: np.ndarray, tgt: np.ndarray, name: str) -> None:
-    """Raise InputError unless ``ref`` and ``tgt`` are 2D uint8 of one size."""
+    """Raise InputError unless ``ref`` and ``tgt`` are 2D uint8 of one size.
+
+    Parameters
+    ----------
+    ref, tgt : numpy.ndarray
+        The images of a pair.
+    name : str
+        The caller's name, for the message.
+    """
     for label, img in (("reference", ref), ("target", tgt)):
         if not isinstance(img, np.ndarray) or img.ndim != 2 or img.dtype != np.uint8:
             what = (f"{img.dtype} {img.shape}" if isinstance(img, np.ndarray)

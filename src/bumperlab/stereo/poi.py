@@ -283,9 +283,23 @@ def poi_match(ref: np.ndarray, tgt: np.ndarray, points: np.ndarray, *, axis: str
 
 def combine_ssd_vnc(ssd: DisparityMap, vnc: DisparityMap, *,
                     agree_tolerance: float = DEFAULTS["agree_tolerance"]) -> DisparityMap:
-    """``ssd-vnc``: a point survives when SSD and VNC both matched it and agree
-    within ``agree_tolerance`` px; it keeps the SSD disparity (``FILTERED`` on
-    a disagreement)."""
+    """``ssd-vnc``: keep a point that SSD and VNC both matched, to within a tolerance.
+
+    Parameters
+    ----------
+    ssd, vnc : DisparityMap
+        The two costs' maps of the same points (one grid).
+    agree_tolerance : float
+        Largest disparity difference, pixels.
+
+    Returns
+    -------
+    DisparityMap
+        The SSD disparity where both are valid and agree (reason bits 0
+        there); elsewhere nan, with the union of both maps' reason bits and
+        ``FILTERED`` where both matched but disagree. Range and calibration
+        from ``ssd``.
+    """
     both = ssd.valid & vnc.valid
     agree = both & (np.abs(np.nan_to_num(ssd.disparity) - np.nan_to_num(vnc.disparity))
                     <= agree_tolerance)
@@ -347,6 +361,16 @@ def poi_stereo(ref: np.ndarray, tgt: np.ndarray, *, cost: str = "ssd-vnc",
 
 def poi_views(left: np.ndarray, pairs: PairSet, *, cost: str, **options):
     """Both pairs of a trinocular set, on the same points of Left.
+
+    Parameters
+    ----------
+    left : (h, w) uint8
+        The reference; its points are detected once (:func:`poi_points`).
+    pairs : PairSet
+        The Right and/or Up targets with their ranges and calibration.
+    cost : {"ssd", "vnc", "ssd-vnc"}
+    **options
+        Any of :data:`DEFAULTS`, and ``roi`` ((h, w) bool).
 
     Returns
     -------

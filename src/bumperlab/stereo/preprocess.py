@@ -27,6 +27,10 @@ LITTLE_ENDIAN = sys.byteorder == "little"
 def mask_words(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A bool mask as 64-bit words of 8 pixels, for kernels that skip empty runs.
 
+    Parameters
+    ----------
+    mask : (h, w) bool
+
     Returns
     -------
     mask8 : (h, w8) bool
@@ -56,12 +60,23 @@ def _cttz(typingctx, x):
 
 @njit(cache=True, inline="always")
 def pop_pixel(word):
-    """A pixel set in a word of :func:`mask_words` (``word`` != 0).
+    """A pixel set in a word of :func:`mask_words`.
 
-    Returns ``(offset, rest)``: the pixel's offset 0–7 in the word, and the
-    word without it (its whole byte cleared), so that a loop ``while word:``
-    visits each set pixel once without a branch per pixel: in increasing
-    order on a little-endian machine, else in decreasing order.
+    A loop ``while word:`` visits each set pixel once without a branch per
+    pixel: in increasing order on a little-endian machine, else in
+    decreasing order.
+
+    Parameters
+    ----------
+    word : uint64
+        8 mask bytes, not 0.
+
+    Returns
+    -------
+    offset : int
+        The pixel's offset 0–7 in the word (of its lowest non-zero byte).
+    rest : uint64
+        The word with that whole byte cleared.
     """
     t = _cttz(word) >> np.uint64(3)
     rest = word & ~(np.uint64(0xFF) << (t << np.uint64(3)))
@@ -96,6 +111,11 @@ def smooth(image: np.ndarray, sigma: float) -> np.ndarray:
 def sobel_gradients(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """3x3 Sobel derivatives along x (columns) and y (rows).
 
+    Parameters
+    ----------
+    image : (h, w) uint8
+        Borders replicate the edge pixels.
+
     Returns
     -------
     gx, gy : (h, w) int16
@@ -108,7 +128,22 @@ def sobel_gradients(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @njit(cache=True, inline="always")
 def structure_tensor(gx, gy, y, x, r):
-    """(Σgx², Σgy², Σgx·gy) over the (2r+1)² box at (y, x), clipped to the image."""
+    """The structure tensor's sums over a box around one pixel.
+
+    Parameters
+    ----------
+    gx, gy : (h, w) int16 or float
+        Image derivatives along x (columns) and y (rows), grey levels per pixel.
+    y, x : int
+        The pixel.
+    r : int
+        Box radius, pixels: the (2r+1)² box, clipped to the image.
+
+    Returns
+    -------
+    jxx, jyy, jxy : float
+        Σgx², Σgy² and Σgx·gy over the box.
+    """
     h, w = gx.shape
     jxx = 0.0
     jyy = 0.0
@@ -125,10 +160,20 @@ def structure_tensor(gx, gy, y, x, r):
 
 @njit(cache=True, inline="always")
 def vertical_edge_weight(gx, gy, y, x, r):
-    """cos²φ of the structure tensor's orientation φ at (y, x): 1 on a vertical
-    edge (horizontal gradient), 0 on a horizontal one, ½ where flat.
+    """cos²φ of the structure tensor's orientation φ at (y, x).
 
     From cos 2φ = (Jxx − Jyy) / |(Jxx − Jyy, 2·Jxy)|, without an angle.
+
+    Parameters
+    ----------
+    gx, gy, y, x, r
+        As in :func:`structure_tensor`.
+
+    Returns
+    -------
+    float
+        In [0, 1]: 1 on a vertical edge (horizontal gradient), 0 on a
+        horizontal one, 0.5 on a 45° diagonal and where flat (no gradient).
     """
     jxx, jyy, jxy = structure_tensor(gx, gy, y, x, r)
     den = np.sqrt((jxx - jyy) * (jxx - jyy) + 4.0 * jxy * jxy)
@@ -137,11 +182,23 @@ def vertical_edge_weight(gx, gy, y, x, r):
 
 @njit(cache=True)
 def orientation_gate(gx, gy, words, r, min_weight, lr_mask, ul_mask):
-    """Split a mask by :func:`vertical_edge_weight`: ``lr_mask`` where it is
-    >= min_weight, ``ul_mask`` where 1 − it is (both may hold).
+    """Split a mask by :func:`vertical_edge_weight`, in place.
 
-    ``words`` is the mask's :func:`mask_words`: a few % of the pixels are
-    edges, and the set pixels of a word are found without a branch per pixel.
+    Parameters
+    ----------
+    gx, gy : (h, w) int16
+        Sobel derivatives (:func:`sobel_gradients`).
+    words : (h, w8 // 8) uint64
+        The mask's :func:`mask_words`: a few % of the pixels are edges, and
+        the set pixels of a word are found without a branch per pixel.
+    r : int
+        Box radius of the structure tensor, pixels (0 = the pixel's own gradient).
+    min_weight : float
+        Threshold on the weight, e.g. sin²(gate angle).
+    lr_mask, ul_mask : (h, w) bool or uint8
+        Written at the mask's pixels only: ``lr_mask`` True where the weight
+        is >= ``min_weight`` (edge near vertical: Left–Right), ``ul_mask``
+        where 1 − weight is (edge near horizontal: Up–Left); both may hold.
     """
     h = words.shape[0]
     for y in range(h):

@@ -94,25 +94,85 @@ def _apply(dm: DisparityMap, keep: np.ndarray) -> DisparityMap:
 
 
 def row_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
-    """Keep the most frequent disparity of every row (``FILTERED`` on the rest)."""
+    """Keep the most frequent disparity of every row (``FILTERED`` on the rest).
+
+    Parameters
+    ----------
+    dm : DisparityMap
+        One pair's map.
+    tolerance : float
+        Pixels kept either side of the mode bin's integer disparity
+        (:func:`mode_mask`).
+
+    Returns
+    -------
+    DisparityMap
+        A new map: the dropped pixels nan with ``FILTERED`` added; range and
+        calibration kept (no ``candidates``).
+    """
     return _apply(dm, mode_mask(dm.disparity, along="row", tolerance=tolerance))
 
 
 def column_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
-    """Keep the most frequent disparity of every column (``FILTERED`` on the rest)."""
+    """Keep the most frequent disparity of every column (``FILTERED`` on the rest).
+
+    Parameters
+    ----------
+    dm : DisparityMap
+        One pair's map.
+    tolerance : float
+        Pixels kept either side of the mode bin's integer disparity
+        (:func:`mode_mask`).
+
+    Returns
+    -------
+    DisparityMap
+        A new map: the dropped pixels nan with ``FILTERED`` added; range and
+        calibration kept (no ``candidates``).
+    """
     return _apply(dm, mode_mask(dm.disparity, along="column", tolerance=tolerance))
 
 
 def rowcol_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
-    """Keep what the row filter *or* the column filter keeps (``dense-rowcol``)."""
+    """Keep what the row filter *or* the column filter keeps (``dense-rowcol``).
+
+    Parameters
+    ----------
+    dm : DisparityMap
+        One pair's map.
+    tolerance : float
+        Pixels kept either side of the mode bin's integer disparity
+        (:func:`mode_mask`).
+
+    Returns
+    -------
+    DisparityMap
+        A new map: the dropped pixels nan with ``FILTERED`` added; range and
+        calibration kept (no ``candidates``).
+    """
     keep = (mode_mask(dm.disparity, along="row", tolerance=tolerance)
             | mode_mask(dm.disparity, along="column", tolerance=tolerance))
     return _apply(dm, keep)
 
 
 def rowcol_views(left: np.ndarray, pairs, *, tolerance: float = 1.0, **kwargs):
-    """Dense SAD on both pairs (:func:`~bumperlab.stereo.dense.dense_views`),
-    each map row/column-filtered (:func:`rowcol_filter`)."""
+    """Dense SAD on both pairs, each map row/column-filtered.
+
+    Parameters
+    ----------
+    left : (h, w) uint8
+    pairs : PairSet
+    tolerance : float
+        :func:`rowcol_filter`'s, pixels.
+    **kwargs
+        :func:`~bumperlab.stereo.dense.dense_views`' options.
+
+    Returns
+    -------
+    d_lr, d_ul : DisparityMap or None
+        :func:`rowcol_filter` of each pair's dense map.
+    gradients : None
+    """
     d_lr, d_ul, grads = dense_views(left, pairs, **kwargs)
     return (None if d_lr is None else rowcol_filter(d_lr, tolerance=tolerance),
             None if d_ul is None else rowcol_filter(d_ul, tolerance=tolerance), grads)

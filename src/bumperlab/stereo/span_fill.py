@@ -107,7 +107,9 @@ def _span_ok(ref, rho, other, axis_other, scale, y0, x0, dy, dx, g, rho0, rho1, 
     of reference − view must stay within ``noise_ratio`` times that noise
     (plus ``noise_floor``, grey levels²).
     """
-    if g <= short_px:
+    # a one-pixel span has no pixel-to-pixel difference to measure noise by
+    # (nor a line to fit): it is accepted as a short one is
+    if g <= short_px or g < 2:
         return True
     h, w = ref.shape
     # the span's own pixels (the ends are edge pixels, half background)

@@ -187,7 +187,20 @@ def edge_map(image: np.ndarray, *, smoothing_sigma: float = DEFAULTS["smoothing_
 
 def target_image(image: np.ndarray, *, smoothing_sigma: float = DEFAULTS["smoothing_sigma"],
                  **_) -> np.ndarray:
-    """A target image prepared like the reference (smoothed; its edges are not needed)."""
+    """A target image prepared like the reference (smoothed; its edges are not needed).
+
+    Parameters
+    ----------
+    image : (h, w) uint8
+    smoothing_sigma : float
+        Gaussian σ, pixels (0 = none), as for :func:`edge_map`.
+    **_
+        :func:`edge_map`'s other options, ignored.
+
+    Returns
+    -------
+    (h, w) uint8
+    """
     if not isinstance(image, np.ndarray) or image.ndim != 2 or image.dtype != np.uint8:
         raise InputError("sparse-edge: the target image must be a 2D uint8 array")
     return smooth(image, smoothing_sigma)
@@ -219,9 +232,10 @@ def match_edges(ref: EdgeMap, tgt: np.ndarray, *, axis: str = "horizontal", min_
         The searched range (:func:`~bumperlab.stereo.constraints.disparity_range`).
     block_size : int
         Odd window side, pixels.
-    cost : {"sad", "census"}
+    cost : {"sad", "census", "ad-census"}
+        The window cost (:mod:`~bumperlab.stereo.costs`).
     census_window : {3, 5}
-        Census neighbourhood, for ``cost="census"``.
+        Census neighbourhood, for ``cost="census"`` or ``"ad-census"``.
     census_pattern : {"full", "sparse"}
         Every pixel of the neighbourhood, or its 8 border anchors
         (:func:`~bumperlab.stereo.costs.census_offsets`).
@@ -262,8 +276,30 @@ def match_edges(ref: EdgeMap, tgt: np.ndarray, *, axis: str = "horizontal", min_
 
 
 def split_options(options: dict, name: str = "sparse-edge") -> tuple[dict, dict]:
-    """Split keyword options into :func:`edge_map`'s and :func:`match_edges`'
-    (defaults filled in); InputError for unknown keys."""
+    """Split keyword options into :func:`edge_map`'s and :func:`match_edges`'.
+
+    Parameters
+    ----------
+    options : dict
+        Any keys of :data:`DEFAULTS`.
+    name : str
+        The method's name, for the message.
+
+    Returns
+    -------
+    edge_options : dict
+        ``smoothing_sigma``, ``canny_low``, ``canny_high``, ``dilation``.
+    match_options : dict
+        ``block_size``, ``cost``, ``census_window``, ``census_pattern``,
+        ``prefilter``, ``uniqueness_ratio``, ``lr_tolerance``, ``subpixel``.
+        Both with :data:`DEFAULTS` filled in; the gate, third-view and
+        propagation keys are in neither.
+
+    Raises
+    ------
+    InputError
+        A key not in :data:`DEFAULTS`.
+    """
     unknown = set(options) - set(DEFAULTS)
     if unknown:
         raise InputError(f"{name}: unknown option(s) {', '.join(sorted(unknown))}; "
@@ -444,7 +480,21 @@ def sparse_edge_views(left: np.ndarray, pairs: PairSet, *,
 
 
 def max_window_cost(block_size: int, cost: str, census_window: int, census_pattern: str) -> int:
-    """The largest window cost of a cost type (SAD: 255 per pixel; census: its bits)."""
+    """The largest window cost of a cost type.
+
+    Parameters
+    ----------
+    block_size : int
+        Window side, pixels.
+    cost, census_window, census_pattern
+        As in :func:`~bumperlab.stereo.costs.per_pixel_max`.
+
+    Returns
+    -------
+    int
+        ``block_size² · per_pixel_max``: SAD 255 grey levels per pixel,
+        census its bits per pixel (AD-Census also its 24 grey steps).
+    """
     return int(block_size) ** 2 * per_pixel_max(cost, census_window, census_pattern)
 
 
@@ -478,6 +528,12 @@ def verify_third_view(d_lr: DisparityMap, d_ul: DisparityMap, left: np.ndarray,
     **m
         The match options (``block_size``, ``cost``, ``census_window``,
         ``census_pattern``; others ignored).
+
+    Returns
+    -------
+    n_lr, n_ul : int
+        Matches rejected in ``d_lr`` (checked in Up) and in ``d_ul``
+        (checked in Right).
     """
     if not 0 < max_fraction <= 1:
         raise InputError(f"sparse-edge: third_view_max must be in (0, 1], got {max_fraction}")

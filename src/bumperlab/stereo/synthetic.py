@@ -43,8 +43,24 @@ class Layer:
 
 def texture(shape: tuple[int, int], *, seed: int = 0, sigma: float = 1.0,
             contrast: float = 1.0) -> np.ndarray:
-    """A random grey texture, (h, w) uint8: uniform noise blurred with ``sigma`` px,
-    stretched to the full range times ``contrast`` about mid-grey."""
+    """A random grey texture: blurred uniform noise, normalised about mid-grey.
+
+    Parameters
+    ----------
+    shape : (h, w)
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    sigma : float
+        Gaussian blur of the noise, pixels (0 = none).
+    contrast : float
+        The normalised noise (zero mean, unit σ) is scaled to
+        ``128 + 50·contrast·t`` grey levels.
+
+    Returns
+    -------
+    (h, w) uint8
+        Clipped to 0–255; the same for the same arguments.
+    """
     rng = np.random.default_rng(seed)
     t = rng.random(shape).astype(np.float32)
     if sigma > 0:
@@ -117,10 +133,28 @@ def render_views(shape: tuple[int, int], layers: list[Layer], *, ul_scale: float
 
 def planted_pair(shape: tuple[int, int], disparity: int, *, axis: str = "horizontal",
                  seed: int = 0, noise: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A textured plane at one disparity: (reference, target, truth).
+    """A textured plane at one disparity.
 
-    ``axis="horizontal"``: target = Right (match at x − d); ``"vertical"``:
-    target = Up (match at y + d).
+    Parameters
+    ----------
+    shape : (h, w)
+    disparity : int
+        Pixels, > 0.
+    axis : {"horizontal", "vertical"}
+        ``"horizontal"``: target = Right (match of (y, x) at (y, x − d));
+        ``"vertical"``: target = Up (match at (y + d, x)).
+    seed : int
+        Texture seed (the noise uses ``seed + 1``).
+    noise : float
+        σ of additive Gaussian noise, grey levels.
+
+    Returns
+    -------
+    reference, target : (h, w) uint8
+        Left, and Right or Up; the target's strip that no Left pixel maps to
+        is 0.
+    truth : (h, w) float32
+        ``disparity`` everywhere (Left–Right pixels).
     """
     v = render_views(shape, [Layer(int(disparity), seed=seed)], noise=noise, seed=seed + 1)
     return v["left"], v["right" if axis == "horizontal" else "up"], v["truth"]
@@ -134,6 +168,24 @@ def planted_capture(shape: tuple[int, int], layers: list[Layer], *, focal_px: fl
 
     The Left camera looks along the vehicle's x axis from ``height_m``; Right
     is ``baseline_m`` to its right, Up ``vertical_baseline_m`` above.
+
+    Parameters
+    ----------
+    shape : (h, w)
+    layers : list of Layer
+        As in :func:`render_views` (disparities in Left–Right pixels).
+    focal_px : float
+        Focal length of all three cameras, pixels.
+    baseline_m : float
+        Left–Right baseline, metres.
+    vertical_baseline_m : float, optional
+        Up–Left baseline, metres (default ``baseline_m``); the Up shift is
+        ``round(d · vertical_baseline_m / baseline_m)``.
+    height_m : float
+        Height of the Left camera above the floor, metres.
+    noise : float
+        σ of additive Gaussian noise, grey levels.
+    seed : int
 
     Returns
     -------

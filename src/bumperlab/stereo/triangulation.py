@@ -77,12 +77,31 @@ def triangulate_inverse_depth(inverse_depth: np.ndarray, *, camera: PinholeCamer
                               ) -> tuple[PointCloud, np.ndarray, np.ndarray]:
     """Inverse depth → points in the vehicle frame.
 
+    Parameters
+    ----------
+    inverse_depth : (h, w) float
+        1/Z along the optical axis, 1/m, on the camera's grid; ``nan`` or
+        <= 0 = no point (computed in float32).
+    camera : PinholeCamera
+        The reference camera; its size must match the map.
+    T_vehicle_camera : (4, 4) float
+        Pose of the camera's optical frame (x right, y down, z forward) in
+        the vehicle frame.
+
     Returns
     -------
     cloud : PointCloud
-        Vehicle frame; origin = the camera centre.
-    points_optical : (n, 3) float
-    pixels : (n, 2) int
+        Vehicle frame, metres; origin = the camera centre (``T[:3, 3]``).
+    points_optical : (n, 3) float64
+        The same points in the optical frame, metres:
+        ``((u − cx)/fx · Z, (v − cy)/fy · Z, Z)``.
+    pixels : (n, 2) int64
+        (row, column) of each point, row-major order.
+
+    Raises
+    ------
+    InputError
+        ``T_vehicle_camera`` not 4x4, or a map of another size.
     """
     T = np.asarray(T_vehicle_camera, dtype=float)
     if T.shape != (4, 4):

@@ -77,11 +77,23 @@ class DisparityMap:
         return np.isfinite(self.disparity)
 
     def count(self) -> int:
-        """Number of valid pixels."""
+        """Number of valid pixels.
+
+        Returns
+        -------
+        int
+            Pixels with a finite disparity.
+        """
         return int(np.count_nonzero(self.valid))
 
     def inverse_depth(self) -> np.ndarray:
-        """(h, w) float32 inverse depth 1/Z = d / (f·B) in 1/m, ``nan`` invalid.
+        """The map as inverse depth.
+
+        Returns
+        -------
+        (h, w) float32
+            1/Z = d / (f·B), 1/m, with ``f = focal_px`` (pixels) and
+            ``B = baseline_m`` (metres); ``nan`` where invalid.
 
         Raises
         ------
@@ -180,7 +192,14 @@ class Pair:
     baseline_m: float | None = None
 
     def match_kwargs(self) -> dict:
-        """The keywords every pair matcher takes."""
+        """The keywords every pair matcher takes.
+
+        Returns
+        -------
+        dict
+            ``axis``, ``min_disparity``, ``num_disparities``, ``focal_px``
+            and ``baseline_m`` of this pair.
+        """
         return {"axis": self.axis, "min_disparity": self.min_disparity,
                 "num_disparities": self.num_disparities, "focal_px": self.focal_px,
                 "baseline_m": self.baseline_m}
@@ -202,7 +221,26 @@ class PairSet:
     @classmethod
     def from_images(cls, *, right=None, up=None, lr_range, ul_range=None, focal_lr=None,
                     focal_ul=None, baseline_lr=None, baseline_ul=None) -> "PairSet":
-        """Both pairs from images and ranges (``ul_range`` defaults to ``lr_range``)."""
+        """Both pairs from images and ranges.
+
+        Parameters
+        ----------
+        right, up : (h, w) uint8, optional
+            The targets; None leaves that pair out.
+        lr_range, ul_range : (int, int)
+            ``(min_disparity, num_disparities)`` of each pair, pixels
+            (``ul_range`` defaults to ``lr_range``).
+        focal_lr, focal_ul : float, optional
+            Focal length along each pair's search axis (fx, fy), pixels.
+        baseline_lr, baseline_ul : float, optional
+            Baselines, metres.
+
+        Returns
+        -------
+        PairSet
+            ``right`` a horizontal :class:`Pair` named ``"right"``, ``up`` a
+            vertical one named ``"up"``.
+        """
         ul = ul_range or lr_range
         return cls(
             None if right is None else Pair("right", right, "horizontal", int(lr_range[0]),
@@ -212,8 +250,15 @@ class PairSet:
 
     @property
     def both(self) -> bool:
+        """True when both the Right and the Up pair are present."""
         return self.right is not None and self.up is not None
 
     def each(self) -> tuple:
-        """The present pairs, Right first."""
+        """The present pairs, Right first.
+
+        Returns
+        -------
+        tuple of Pair
+            0, 1 or 2 pairs.
+        """
         return tuple(p for p in (self.right, self.up) if p is not None)

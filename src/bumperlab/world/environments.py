@@ -60,7 +60,19 @@ _ENV_TOLERANCE_M = 2e-3
 
 
 class EnvironmentParts(NamedTuple):
-    """What :func:`build_environment` returns (unpacks as a 4-tuple)."""
+    """What :func:`build_environment` returns (unpacks as a 4-tuple).
+
+    Attributes
+    ----------
+    objects : list of SceneObject
+        Room, furniture and fittings, world frame, owner ``"background"``.
+    lights : list of PointLight
+        The lamps (intensity: irradiance at 1 m, scene units).
+    ambient : float
+        Visible ambient irradiance, the same units.
+    ambient_ir : float
+        Near-infrared ambient irradiance, the same units.
+    """
 
     objects: list
     lights: list

@@ -104,8 +104,24 @@ def material_for_surface(surface: str) -> Material:
 
 
 def wall_material(texture: str) -> Material:
-    """A wall finished with ``texture`` (``brick``, ``gravel``, ``grass``,
-    ``concrete`` or ``plain`` paint), matte."""
+    """A matte wall finished with ``texture``.
+
+    Parameters
+    ----------
+    texture : {"brick", "gravel", "grass", "concrete", "plain"}
+
+    Returns
+    -------
+    Material
+        Named ``wall-<texture>``; visible and near-infrared albedo of the
+        untextured mean (``plain``: 0.70 / 0.75); the texture (none for
+        ``plain``) at its :data:`~bumperlab.world.textures.DEFAULT_SCALE_M`.
+
+    Raises
+    ------
+    ValueError
+        Unknown texture.
+    """
     if texture not in _WALLS:
         raise ValueError(f"unknown wall texture {texture!r}; known: {', '.join(_WALLS)}")
     vis, ir = _WALLS[texture]
@@ -124,6 +140,17 @@ def floor_material(texture: str, *, mirror: float = 0.0) -> Material:
         Fresnel reflectance at normal incidence of a glossy finish (0 = matte;
         0.03 for a polished or sealed floor): it reflects the scene, strongly
         at the grazing angles a low camera sees the floor under.
+
+    Returns
+    -------
+    Material
+        Named ``floor-<texture>`` (``-glossy`` added when ``mirror > 0``,
+        with a specular lobe of weight 0.3 and shininess 200).
+
+    Raises
+    ------
+    ValueError
+        Unknown texture.
     """
     if texture not in _FLOORS:
         raise ValueError(f"unknown floor texture {texture!r}; known: {', '.join(_FLOORS)}")
@@ -137,7 +164,22 @@ def floor_material(texture: str, *, mirror: float = 0.0) -> Material:
 
 
 def environment_material(name: str) -> Material:
-    """A named environment material (see :data:`ENVIRONMENT_MATERIALS`)."""
+    """A named environment material.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`ENVIRONMENT_MATERIALS` (``ceiling``, ``wood``, ``steel``, ...).
+
+    Returns
+    -------
+    Material
+
+    Raises
+    ------
+    ValueError
+        Unknown name.
+    """
     try:
         return _ENVIRONMENT[name]
     except KeyError:

@@ -47,14 +47,30 @@ _local = threading.local()
 
 
 def ray_threads() -> int:
-    """Number of threads ray work splits over (default: min(2, cores))."""
+    """Number of threads ray work splits over.
+
+    Returns
+    -------
+    int
+        As set by :func:`set_ray_threads`; default min(2, CPU cores).
+    """
     return _threads[0]
 
 
 def set_ray_threads(n: int) -> None:
-    """Set the number of ray threads (1 = the calling thread only).
+    """Set the number of ray threads.
 
     Results do not depend on it: every ray is cast and shaded on its own.
+
+    Parameters
+    ----------
+    n : int
+        Threads, >= 1 (1 = the calling thread only).
+
+    Raises
+    ------
+    ValueError
+        ``n`` not a positive integer.
     """
     if int(n) != n or n < 1:
         raise ValueError(f"thread count must be a positive integer, got {n!r}")
@@ -186,7 +202,17 @@ class Hits:
 
 @dataclass(frozen=True)
 class SceneObject:
-    """A mesh with one material; ``owner`` names it for the evaluator only."""
+    """A mesh with one material.
+
+    Attributes
+    ----------
+    mesh : trimesh.Trimesh
+        World frame, metres.
+    material : Material
+    owner : str
+        Names the object for the evaluator and ground truth only
+        (:meth:`Scene.cast_owner`); environment parts are ``"background"``.
+    """
 
     mesh: trimesh.Trimesh
     material: Material
@@ -250,8 +276,22 @@ def _to_embree_frame(origins, directions, shift, scale):
 class Scene:
     """Meshes, materials and lights; casts rays with Embree.
 
-    Build it with :meth:`from_objects`. ``ambient`` is the visible ambient
-    irradiance, ``ambient_ir`` the near-infrared background (daylight).
+    Build it with :meth:`from_objects`.
+
+    Attributes
+    ----------
+    mesh : trimesh.Trimesh
+        Every object's mesh in one, world frame, metres.
+    materials : tuple of Material
+        The distinct materials, in order of first use; ``Hits.material``
+        indexes it.
+    lights : tuple of PointLight
+    ambient : float
+        Visible ambient irradiance (units of a lamp's irradiance at 1 m).
+    ambient_ir : float
+        Near-infrared ambient irradiance (daylight), the same units.
+    owners : tuple of str
+        The distinct owners, in order of first use.
     """
 
     mesh: trimesh.Trimesh
@@ -282,6 +322,17 @@ class Scene:
             Visible ambient irradiance (same units as a lamp at 1 m).
         ambient_ir : float
             Near-infrared ambient irradiance (sunlight through windows).
+
+        Returns
+        -------
+        Scene
+            Materials and owners deduplicated by equality; an empty scene
+            (no objects) hits nothing.
+
+        Raises
+        ------
+        BumperlabError
+            Objects given but Embree (embreex) is not installed.
         """
         materials: list[Material] = []
         owners: list[str] = []
@@ -386,6 +437,11 @@ class Scene:
         For the evaluator and ground truth only; a simulated sensor never
         calls this.
 
+        Parameters
+        ----------
+        origins, directions
+            As in :meth:`cast`.
+
         Returns
         -------
         hits : Hits
@@ -443,5 +499,17 @@ class Scene:
         return Hits(distance=dist, points=points, normals=normals, material=material), tri
 
     def material_array(self, attribute: str) -> np.ndarray:
-        """One attribute of every material as an array (index -1 → last = 0)."""
+        """One attribute of every material as an array.
+
+        Parameters
+        ----------
+        attribute : str
+            A numeric field of :class:`Material` (``albedo``, ``retro``, ...).
+
+        Returns
+        -------
+        (len(materials) + 1,) float
+            The attribute per material, then a 0 for index -1 (no hit), so
+            ``array[hits.material]`` is 0 where a ray hit nothing.
+        """
         return np.array([getattr(m, attribute) for m in self.materials] + [0.0], float)

@@ -224,8 +224,33 @@ def _bilinear_wrap(data, offset, size, s, t):
 def sample_texture(data, offsets, sizes, tex, px, py, pz, nx, ny, nz, scale_m, footprint,
                    contrast):
     """Texture ``tex`` of an atlas at one world point (compiled; see
-    :func:`texture_value` for the mapping). ``footprint`` <= 0: no filtering.
+    :func:`texture_value` for the mapping).
 
+    Parameters
+    ----------
+    data, offsets, sizes
+        :func:`texture_atlas` output.
+    tex : int
+        Texture id: index into the atlas's names.
+    px, py, pz : float
+        The world point, metres.
+    nx, ny, nz : float
+        Surface normal there (only the dominant axis matters).
+    scale_m : float
+        Metres of surface per texture image.
+    footprint : float
+        Ray footprint on the surface, metres; selects the mip level
+        (trilinear); <= one texel of the full image: no filtering.
+    contrast : float
+        Scales the modulation about 1.
+
+    Returns
+    -------
+    float
+        ``1 + contrast · (value − 1)``: the albedo multiplier.
+
+    Notes
+    -----
     The shading kernels inline this function; numba's on-disk cache does not
     notice when it changes, so delete ``world/__pycache__`` after editing it.
     """
