@@ -130,3 +130,20 @@ def test_point_cloud_takes_n_by_3_only():
         # reshaping an XYZI or XY array would scramble it into wrong points
         with pytest.raises(InputError, match="must be \\(n, 3\\)"):
             PointCloud(bad, np.zeros(3))
+
+
+def test_in_image_and_pixel_pitch():
+    """640x480, f = 500 px, points at z = 5 m: u = 100·x + 319.5, v = 100·y + 239.5.
+    In: the principal point, the image's corners (u, v) = (0, 0) and (639, 479),
+    and u = -0.2 (the first pixel spans -0.5 to 0.5). Out: u = 639.9 (past the
+    last pixel's edge at 639.5), a pixel beyond each edge, behind the camera,
+    on the camera plane, nan."""
+    cam = PinholeCamera.from_focal(640, 480, 500.0)
+    pts = np.array([[0.0, 0.0, 5.0], [-3.195, -2.395, 5.0], [3.195, 2.395, 5.0],
+                    [-3.197, 0.0, 5.0], [3.204, 0.0, 5.0],
+                    [-3.215, 0.0, 5.0], [3.215, 0.0, 5.0], [0.0, -2.405, 5.0],
+                    [0.0, 2.415, 5.0], [0.0, 0.0, -5.0], [0.1, 0.0, 0.0], [np.nan, 0.0, 5.0]])
+    np.testing.assert_allclose(cam.project(pts[1:3])[0], [[0.0, 0.0], [639.0, 479.0]], atol=1e-9)
+    assert cam.in_image(pts).tolist() == [True, True, True, True] + [False] * 8
+    odd = PinholeCamera(64, 48, 400.0, 500.0, 31.5, 23.5)
+    assert odd.pixel_pitch == (pytest.approx(0.0025), pytest.approx(0.002))

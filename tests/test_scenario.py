@@ -287,3 +287,24 @@ def test_resolved_names_every_sensor_and_reads_back_the_same():
     assert resolved_dict(again) == d
     assert [again.sensor_name(i) for i in range(3)] == ["trinocular", "front", "lidar2d"]
     assert again.sensors[2].mount_height_m == 0.3
+
+
+def test_rig_placement_defaults_and_bounds():
+    """Defaults: the paper4 rig, black, face-on 5 m ahead on the axis; the
+    distance must exceed 0.3 m (and be at most 30 m), the yaw lie in ±180°."""
+    from bumperlab.scenario import RigPlacement
+
+    assert RigPlacement().model_dump() == {"model": "paper4", "distance_m": 5.0,
+                                           "lateral_m": 0.0, "yaw_deg": 0.0,
+                                           "surface": "black"}
+    base = {"version": 1, "name": "r", "sensors": [{"kind": "tof"}]}
+    rig = parse_scenario({**base, "rig": {"distance_m": 0.31, "lateral_m": -0.4, "yaw_deg": 30,
+                                          "surface": "white"}}).rig
+    assert isinstance(rig, RigPlacement)
+    assert (rig.distance_m, rig.lateral_m, rig.yaw_deg, rig.surface) == (0.31, -0.4, 30.0, "white")
+    assert parse_scenario({**base, "rig": {"distance_m": 30}}).rig.distance_m == 30.0
+    for key, value, rule in (("distance_m", 0.3, "greater than 0.3"),
+                             ("distance_m", 30.5, "less than or equal to 30"),
+                             ("yaw_deg", -181, "greater than or equal to -180")):
+        with pytest.raises(ScenarioError, match=rf"rig\.{key}: must be {rule}"):
+            parse_scenario({**base, "rig": {key: value}})

@@ -66,7 +66,15 @@ def _guard(fn, *args, **kwargs):
 
 @app.command()
 def render(scenario: Path = ScenarioArg, out: Path = OutOpt):
-    """Render what each sensor captures, before any processing."""
+    """Render what each sensor captures, before any processing.\f
+
+    Parameters
+    ----------
+    scenario : Path
+        The scenario file (``SCENARIO.yaml``).
+    out : Path
+        The ``--out`` folder, replaced whole on success.
+    """
     from bumperlab import pipeline
 
     _guard(pipeline.check_out_dir, out)
@@ -76,7 +84,15 @@ def render(scenario: Path = ScenarioArg, out: Path = OutOpt):
 
 @app.command()
 def detect(scenario: Path = ScenarioArg, out: Path = OutOpt):
-    """Render, then detect obstacle points (floor removed) and disparity maps."""
+    """Render, then detect obstacle points (floor removed) and disparity maps.\f
+
+    Parameters
+    ----------
+    scenario : Path
+        The scenario file (``SCENARIO.yaml``).
+    out : Path
+        The ``--out`` folder, replaced whole on success.
+    """
     from bumperlab import pipeline
 
     _guard(pipeline.check_out_dir, out)
@@ -86,7 +102,17 @@ def detect(scenario: Path = ScenarioArg, out: Path = OutOpt):
 
 @app.command()
 def run(scenario: Path = ScenarioArg, out: Path = OutOpt):
-    """Evaluate every sensor against the ground truth; writes results.json."""
+    """Evaluate every sensor against the ground truth; writes results.json.\f
+
+    Parameters
+    ----------
+    scenario : Path
+        The scenario file (``SCENARIO.yaml``).
+    out : Path
+        The ``--out`` folder, replaced whole on success.
+
+    Prints a TPR / FPR table per sensor and the bumper's decision (stderr).
+    """
     from bumperlab import pipeline
 
     _guard(pipeline.check_out_dir, out)
@@ -121,7 +147,15 @@ def _print_results(results: dict) -> None:
 def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="Output folder.",
                                   metavar="DIR"),
          quick: bool = typer.Option(False, "--quick", help="One scene per distance (fast).")):
-    """The thesis' comparison: three scenes at 3, 5, 7 m; tables and a report."""
+    """The thesis' comparison: three scenes at 3, 5, 7 m; tables and a report.\f
+
+    Parameters
+    ----------
+    out : Path
+        ``--out``, default ``out/demo``.
+    quick : bool
+        ``--quick``: one scene per distance.
+    """
     from bumperlab import pipeline
     from bumperlab.campaign.demo import run_demo
 
@@ -135,7 +169,17 @@ def stereo_eval(dataset: str = typer.Option("motorcycle", "--dataset",
                 as_json: bool = typer.Option(False, "--json", help="Print JSON."),
                 methods: Optional[str] = typer.Option(None, "--methods",
                                                       help="Comma-separated subset.")):
-    """Every stereo method on the Middlebury 2014 Motorcycle pair (scikit-image)."""
+    """Every stereo method on the Middlebury 2014 Motorcycle pair (scikit-image).\f
+
+    Parameters
+    ----------
+    dataset : str
+        ``--dataset``; only ``motorcycle`` exists (another is exit 2).
+    as_json : bool
+        ``--json``: print JSON instead of a table.
+    methods : str, optional
+        ``--methods``: comma-separated method names (default: all).
+    """
     if dataset != "motorcycle":
         _guard(_raise, f"--dataset: unknown dataset '{dataset}'; available: motorcycle")
     from bumperlab.stereo.middlebury import evaluate_motorcycle
@@ -158,7 +202,14 @@ def stereo_eval(dataset: str = typer.Option("motorcycle", "--dataset",
 
 @app.command()
 def bench(as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
-    """Benchmarks: one trinocular frame against cv2.StereoBM, rendering, sensors."""
+    """Benchmarks: one trinocular frame against cv2.StereoBM, rendering, sensors.\f
+
+    Parameters
+    ----------
+    as_json : bool
+        ``--json``: print :func:`~bumperlab.campaign.bench.run_bench`'s JSON
+        instead of ``key: value`` lines.
+    """
     from bumperlab.campaign.bench import run_bench
 
     res = _guard(run_bench)
@@ -176,7 +227,13 @@ def rigs():
 
 @app.command()
 def validate(scenario: Path = ScenarioArg):
-    """Check a scenario file and print it with every default filled in."""
+    """Check a scenario file and print it with every default filled in.\f
+
+    Parameters
+    ----------
+    scenario : Path
+        The scenario file; the resolved YAML goes to stdout.
+    """
     import yaml
 
     from bumperlab.scenario import load_scenario, resolved_dict
@@ -255,6 +312,16 @@ def main(argv: list[str] | None = None):  # console-script entry point
     Exit status as the module notes say; a usage error (a missing argument,
     an unknown option or command) is one line on stderr and status 2
     (:func:`usage_error_line`); ``--help`` prints the full help.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line after the program name.
+
+    Raises
+    ------
+    SystemExit
+        Always: the command's exit status (0, 1, 2, 130 or 143).
     """
     E = _usage_exceptions()
     args = sys.argv[1:] if argv is None else list(argv)

@@ -42,25 +42,70 @@ def make_pose(rotation: np.ndarray | None = None, translation=(0.0, 0.0, 0.0)) -
 
 
 def rot_x(angle: float) -> np.ndarray:
-    """Rotation about x by ``angle`` radians, (3, 3)."""
+    """Rotation about x by ``angle`` radians, (3, 3).
+
+    Parameters
+    ----------
+    angle : float
+        Radians; positive turns counter-clockwise seen from +x (right-handed).
+
+    Returns
+    -------
+    R : (3, 3) float64
+        Maps a vector's coordinates in the turned frame into the fixed one.
+    """
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(angle: float) -> np.ndarray:
-    """Rotation about y by ``angle`` radians, (3, 3)."""
+    """Rotation about y by ``angle`` radians, (3, 3).
+
+    Parameters
+    ----------
+    angle : float
+        Radians; positive turns counter-clockwise seen from +y (right-handed).
+
+    Returns
+    -------
+    R : (3, 3) float64
+        Maps a vector's coordinates in the turned frame into the fixed one.
+    """
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def rot_z(angle: float) -> np.ndarray:
-    """Rotation about z by ``angle`` radians, (3, 3)."""
+    """Rotation about z by ``angle`` radians, (3, 3).
+
+    Parameters
+    ----------
+    angle : float
+        Radians; positive turns counter-clockwise seen from +z (right-handed).
+
+    Returns
+    -------
+    R : (3, 3) float64
+        Maps a vector's coordinates in the turned frame into the fixed one.
+    """
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def invert_pose(T: np.ndarray) -> np.ndarray:
-    """Inverse of a rigid 4x4 transform (exact, no general matrix inverse)."""
+    """Inverse of a rigid 4x4 transform (exact, no general matrix inverse).
+
+    Parameters
+    ----------
+    T : (4, 4) float
+        ``T_parent_child``; its rotation block must be orthonormal (it is
+        transposed, not inverted).
+
+    Returns
+    -------
+    T_child_parent : (4, 4) float64
+        ``[R.T, −R.T·t; 0, 1]``; translation in the units of ``T``'s (metres).
+    """
     R = T[:3, :3]
     Ti = np.eye(4)
     Ti[:3, :3] = R.T
@@ -69,7 +114,20 @@ def invert_pose(T: np.ndarray) -> np.ndarray:
 
 
 def transform_points(T: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Apply a 4x4 transform to (n, 3) points; returns (n, 3) float."""
+    """Apply a 4x4 transform to (n, 3) points; returns (n, 3) float.
+
+    Parameters
+    ----------
+    T : (4, 4) float
+        ``T_parent_child`` (its last row is not read).
+    points : (n, 3) array_like
+        Points in the child frame, metres.
+
+    Returns
+    -------
+    points_parent : (n, 3) float64
+        ``R·p + t`` for every point.
+    """
     points = np.asarray(points, dtype=float)
     return points @ T[:3, :3].T + T[:3, 3]
 
@@ -106,7 +164,18 @@ def sensor_mount_pose(height_m: float, *, tilt_deg: float = 0.0, yaw_deg: float 
 
 
 def grid_side(n: int) -> int | None:
-    """Side ``k`` of a ``k x k`` grid of ``n`` samples; None when ``n`` is not a square."""
+    """Side ``k`` of a ``k x k`` grid of ``n`` samples; None when ``n`` is not a square.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples (of a pixel, a beam).
+
+    Returns
+    -------
+    int or None
+        ``k`` with ``k·k == n`` (0 for 0); None otherwise.
+    """
     k = int(round(np.sqrt(n)))
     return k if k * k == n else None
 
@@ -160,12 +229,39 @@ class PinholeCamera:
 
     @classmethod
     def from_focal(cls, width: int, height: int, focal_px: float) -> "PinholeCamera":
-        """Square pixels, principal point at the image centre."""
+        """Square pixels, principal point at the image centre.
+
+        Parameters
+        ----------
+        width, height : int
+            Image size, pixels.
+        focal_px : float
+            Focal length, pixels (``fx = fy``).
+
+        Returns
+        -------
+        PinholeCamera
+            ``cx = (width − 1)/2``, ``cy = (height − 1)/2`` (pixel centres at
+            integer coordinates).
+        """
         return cls(width, height, focal_px, focal_px, (width - 1) / 2.0, (height - 1) / 2.0)
 
     @classmethod
     def from_fov(cls, width: int, height: int, hfov_deg: float) -> "PinholeCamera":
-        """Square pixels from a horizontal field of view in degrees."""
+        """Square pixels from a horizontal field of view in degrees.
+
+        Parameters
+        ----------
+        width, height : int
+            Image size, pixels.
+        hfov_deg : float
+            Horizontal field of view, degrees (edge to edge of the image).
+
+        Returns
+        -------
+        PinholeCamera
+            ``f = (width/2) / tan(hfov/2)`` pixels, as :meth:`from_focal`.
+        """
         f = (width / 2.0) / np.tan(np.deg2rad(hfov_deg) / 2.0)
         return cls.from_focal(width, height, f)
 
@@ -191,7 +287,21 @@ class PinholeCamera:
         return 2.0 * np.arctan(self.height / (2.0 * self.fy))
 
     def project(self, points_optical: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Project (n, 3) optical-frame points; returns ((n, 2) pixels, (n,) depth z)."""
+        """Project (n, 3) optical-frame points; returns ((n, 2) pixels, (n,) depth z).
+
+        Parameters
+        ----------
+        points_optical : (n, 3) array_like
+            Points in the optical frame (x right, y down, z forward), metres.
+
+        Returns
+        -------
+        uv : (n, 2) float64
+            ``(fx·x/z + cx, fy·y/z + cy)``, pixels; inf or nan where z = 0, and
+            mirrored (not masked) behind the camera.
+        z : (n,) float64
+            Depth along the optical axis, metres.
+        """
         p = np.asarray(points_optical, dtype=float)
         z = p[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -201,11 +311,24 @@ class PinholeCamera:
 
     def in_image(self, points_optical: np.ndarray) -> np.ndarray:
         """(n,) bool: which optical-frame points lie in front of the camera and
-        project inside the image (``0 <= u <= width``, ``0 <= v <= height``)."""
+        project inside the image: pixel centres lie at integer coordinates, so
+        the image spans ``-0.5 <= u <= width - 0.5``, ``-0.5 <= v <= height - 0.5``.
+
+        Parameters
+        ----------
+        points_optical : (n, 3) array_like
+            Points in the optical frame, metres.
+
+        Returns
+        -------
+        inside : (n,) bool
+            ``z > 0`` and the projection (:meth:`project`, pixels) within the
+            bounds above; False for nan.
+        """
         uv, z = self.project(points_optical)
         with np.errstate(invalid="ignore"):
-            return ((z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] <= self.width)
-                    & (uv[:, 1] >= 0) & (uv[:, 1] <= self.height))
+            return ((z > 0) & (uv[:, 0] >= -0.5) & (uv[:, 0] <= self.width - 0.5)
+                    & (uv[:, 1] >= -0.5) & (uv[:, 1] <= self.height - 0.5))
 
     def pixel_rays(self, samples_per_pixel: int = 1, rng: np.random.Generator | None = None,
                    *, rotation: np.ndarray | None = None) -> np.ndarray:
@@ -253,7 +376,14 @@ class PinholeCamera:
         return out.reshape(shape + (3,))
 
     def to_dict(self) -> dict:
-        """Plain-dict form for calibration files (Python ints and floats)."""
+        """Plain-dict form for calibration files (Python ints and floats).
+
+        Returns
+        -------
+        dict
+            ``width``, ``height`` (int, pixels), ``fx``, ``fy``, ``cx``, ``cy``
+            (float, pixels).
+        """
         return {"width": int(self.width), "height": int(self.height), "fx": float(self.fx),
                 "fy": float(self.fy), "cx": float(self.cx), "cy": float(self.cy)}
 
@@ -290,5 +420,16 @@ class PointCloud:
         return len(self.points)
 
     def select(self, mask: np.ndarray) -> "PointCloud":
-        """The points where ``mask`` is True."""
+        """The points where ``mask`` is True.
+
+        Parameters
+        ----------
+        mask : (n,) bool or index array
+            Which points to keep (anything numpy indexes rows with).
+
+        Returns
+        -------
+        PointCloud
+            The selected (m, 3) points, same ``origin``.
+        """
         return PointCloud(self.points[mask], self.origin)

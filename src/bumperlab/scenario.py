@@ -97,6 +97,20 @@ def _resolution(min_px: int):
 
 
 class Environment(_Strict):
+    """The ``environment`` block: the room around the rig
+    (:func:`bumperlab.world.environments.build_environment`).
+
+    Attributes
+    ----------
+    preset : {"corridor", "workshop", "basement", "open-hall"}
+    wall_texture, floor_texture : str, optional
+        None: the preset's own; wall ``"none"`` builds no walls.
+    illumination : float
+        Factor on every lamp and the ambient light, in (0, 10].
+    daylight : bool
+        Sunlight through windows (visible and near-infrared ambient).
+    """
+
     preset: Literal["corridor", "workshop", "basement", "open-hall"] = "workshop"
     wall_texture: Literal["brick", "gravel", "grass", "concrete", "plain", "none"] | None = None
     floor_texture: Literal["concrete", "tiles", "plain"] | None = None
@@ -105,6 +119,23 @@ class Environment(_Strict):
 
 
 class RigPlacement(_Strict):
+    """The ``rig`` block: which test rig stands where
+    (:func:`bumperlab.rig.catalogue.build_rig`).
+
+    Attributes
+    ----------
+    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none"}
+        ``"none"``: an empty scene.
+    distance_m : float
+        Sensor origin to the rig's front plane along x, metres, in (0.3, 30].
+    lateral_m : float
+        The front plane centre's y, metres, in [−10, 10].
+    yaw_deg : float
+        Turn of the rig about the vertical, degrees (positive: left), in [−180, 180].
+    surface : {"black", "grey", "white"}
+        Surface class of the test items.
+    """
+
     model: Literal["paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none"] = "paper4"
     distance_m: Annotated[float, Field(gt=0.3, le=30)] = 5.0
     lateral_m: Annotated[float, Field(ge=-10, le=10)] = 0.0
@@ -192,6 +223,36 @@ class _StereoOptions(_Strict):
 
 
 class TrinocularConfig(_StereoOptions, _SensorBase):
+    """A ``kind: trinocular`` sensor entry
+    (:class:`~bumperlab.sensors.trinocular.TrinocularCamera`).
+
+    Attributes
+    ----------
+    name, height_m (``mount_height_m``), mount_x_m, mount_y_m, tilt_deg, yaw_deg
+        The mount: metres and degrees; ``height_m`` and ``tilt_deg`` None =
+        the sensor's default (0.9 m, 0°).
+    frame_rate_hz, latency_s : float, optional
+        Frames per second and exposure-to-decision latency, seconds, for the
+        bumper's reaction time; None = the kind's nominal.
+    method : str
+        Stereo method (:data:`STEREO_METHODS`).
+    resolution : (int, int)
+        (width, height), pixels; ``focal_px`` pixels; ``baseline_m`` and
+        ``vertical_baseline_m`` (None = ``baseline_m``) metres.
+    rays_per_pixel : int
+        A square number, 1–64.
+    exposure, gamma, noise_a, noise_b, vignetting, auto_exposure
+        The image chain (:mod:`bumperlab.sensors.camera`): noise σ² = a·y + b,
+        y in DN, b in DN².
+    num_disparities, block_size, uniqueness_ratio : optional
+        Matcher overrides: disparities searched, window side (pixels, odd),
+        least (C2 − C1)/C1 cost margin; None = the method's own.
+    min_distance_m, max_distance_m : float
+        Distances of interest the matcher keeps, metres (min < max).
+    pairs : {"both", "horizontal", "vertical"}
+        Which pairs are matched.
+    """
+
     kind: Literal["trinocular"]
     pairs: Literal["both", "horizontal", "vertical"] = "both"
     vertical_baseline_m: Baseline | None = None  # default: baseline_m
@@ -199,11 +260,38 @@ class TrinocularConfig(_StereoOptions, _SensorBase):
 
 
 class StereoConfig(_StereoOptions, _SensorBase):
+    """A ``kind: stereo`` sensor entry (:class:`~bumperlab.sensors.trinocular.StereoCamera`):
+    the keys of :class:`TrinocularConfig` without ``pairs`` and
+    ``vertical_baseline_m`` (a pair has no Up camera).
+    """
+
     kind: Literal["stereo"]
     auto_exposure: bool = False      # exposure from the Left image's median radiance
 
 
 class KinectConfig(_SensorBase):
+    """A ``kind: kinect`` sensor entry (:class:`~bumperlab.sensors.kinect.Kinect`).
+
+    Attributes
+    ----------
+    name, height_m, mount_x_m, mount_y_m, tilt_deg, yaw_deg, frame_rate_hz, latency_s
+        As :class:`TrinocularConfig`.
+    resolution : (int, int)
+        (width, height) of the IR camera, pixels.
+    focal_px : float
+        Pixels. ``baseline_m``: projector to the right of the camera, metres.
+    near_mode : bool
+        The device's range 0.4–3.0 m instead of 0.8–4.0 m.
+    min_range_m, max_range_m : float, optional
+        Override the reported depth range, metres (see :attr:`range_m`).
+    window : int
+        Odd ZNCC window side, pixels, 3–31.
+    subpixel : int
+        Disparity steps per pixel.
+    pattern_seed : int
+        Seed of the device's dot pattern.
+    """
+
     kind: Literal["kinect"]
     resolution: _resolution(32) = (640, 480)
     focal_px: PositiveFloat = 580.0
@@ -240,6 +328,24 @@ class KinectConfig(_SensorBase):
 
 
 class TofConfig(_SensorBase):
+    """A ``kind: tof`` sensor entry (:class:`~bumperlab.sensors.tof.TofCamera`).
+
+    Attributes
+    ----------
+    name, height_m, mount_x_m, mount_y_m, tilt_deg, yaw_deg, frame_rate_hz, latency_s
+        As :class:`TrinocularConfig`.
+    resolution : (int, int)
+        (width, height), pixels; ``hfov_deg`` the horizontal field of view,
+        degrees.
+    modulation_hz : float
+        Modulation frequency, Hz (the unambiguous range is c/(2·f)).
+    subrays : int
+        Rays per pixel, a square number, 1–256.
+    amplitude_threshold : float, optional
+        Smallest valid amplitude, 0–1 of a saturating return; None = the
+        device's default.
+    """
+
     kind: Literal["tof"]
     resolution: _resolution(16) = (176, 144)
     hfov_deg: Annotated[float, Field(gt=1, lt=179)] = 47.5
@@ -251,6 +357,29 @@ class TofConfig(_SensorBase):
 
 
 class Lidar2dConfig(_SensorBase):
+    """A ``kind: lidar2d`` sensor entry (:class:`~bumperlab.sensors.lidar2d.Lidar2D`;
+    its module documents the LMS200 values).
+
+    Attributes
+    ----------
+    name, height_m, mount_x_m, mount_y_m, tilt_deg, yaw_deg, frame_rate_hz, latency_s
+        As :class:`TrinocularConfig`.
+    fov_deg, resolution_deg : float
+        Scan field and beam step, degrees (:attr:`n_beams` beams).
+    max_range_m, range_resolution_m, range_sigma_m, pulse_length_m : float
+        Metres: the largest range, the range quantum, the 1-σ range error and
+        the separation below which two returns merge.
+    beam_divergence_deg : float, optional
+        Full divergence, degrees; None = the device's.
+    exit_diameter_m : float
+        Beam diameter at the front screen, metres.
+    subrays : int
+        Rays per beam.
+    detection_threshold : float
+        Least echo energy detected (1 = a white Lambertian target filling
+        the spot, face on, at 1 m).
+    """
+
     kind: Literal["lidar2d"]
     fov_deg: Annotated[float, Field(gt=0, le=360)] = 180.0
     # no safety scanner steps finer than 0.1° (the LMS200: 0.25°); and the
@@ -296,6 +425,21 @@ RESERVED_NAMES = {"results.json", "summary.json", "report.html", "calibration.ya
 
 
 class Evaluation(_Strict):
+    """The ``evaluation`` block: how a sensor's cloud is scored
+    (:mod:`bumperlab.evaluation.evaluate`).
+
+    Attributes
+    ----------
+    model : {"grid", "ndt"}
+        Occupancy grid or 3D-NDT.
+    cell_m : float
+        Cell edge, metres, in (0.01, 2].
+    occupied_fraction : float
+        Share of a cell's maximum count that makes it occupied, in (0, 1].
+    match_radius_m : float
+        Sensor points farther than this from every rig item are false, metres.
+    """
+
     model: Literal["grid", "ndt"] = "grid"
     cell_m: Annotated[float, Field(gt=0.01, le=2)] = 0.15
     occupied_fraction: Annotated[float, Field(gt=0, le=1)] = 0.1
@@ -303,6 +447,24 @@ class Evaluation(_Strict):
 
 
 class Vehicle(_Strict):
+    """The ``vehicle`` block: speed, braking and size for the stopping
+    distance S and the detection volume (:mod:`bumperlab.bumper`).
+
+    Attributes
+    ----------
+    speed_mps : float
+        Maximum speed, m/s.
+    braking_distance_m : float
+        Maximum braking distance B, metres.
+    width_m, height_m : float
+        The detection volume's width and top above the floor, metres
+        (``height_m`` above :data:`FLOOR_MARGIN_M`).
+    truck_reaction_s : float
+        Truck reaction time t2, seconds.
+    measuring_error_m, foot_clearance_m : float
+        ZM and F of the stopping distance, metres.
+    """
+
     speed_mps: Annotated[float, Field(ge=0, le=20)] = 2.78
     braking_distance_m: Annotated[float, Field(ge=0, le=50)] = 5.0
     width_m: Annotated[float, Field(gt=0, le=10)] = 1.0
@@ -350,6 +512,18 @@ class Scenario(_Strict):
         return sensors
 
     def sensor_name(self, index: int) -> str:
+        """The name of ``sensors[index]``: its ``name``, else its ``kind``.
+
+        Parameters
+        ----------
+        index : int
+            Position in :attr:`sensors`.
+
+        Returns
+        -------
+        str
+            The sensor's output folder name.
+        """
         s = self.sensors[index]
         return s.name or s.kind
 
@@ -396,6 +570,11 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         What ``yaml.safe_load`` returned.
     source : str
         File name used in messages.
+
+    Returns
+    -------
+    Scenario
+        The validated, frozen scenario with defaults filled in.
 
     Raises
     ------
@@ -467,6 +646,16 @@ _ScenarioLoader.add_implicit_resolver(
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A UTF-8 YAML file (YAML 1.2 rules: no repeated key, ``1e6`` a number).
+
+    Returns
+    -------
+    Scenario
+        As :func:`parse_scenario`, messages naming ``path``.
 
     Raises
     ------

@@ -2,9 +2,11 @@
 
 import json
 
+import numpy as np
 from rich.console import Console
 
-from bumperlab.campaign.demo import DEMO_DISTANCES, DEMO_PRESETS, demo_scenarios, run_demo
+from bumperlab.campaign.demo import (DEMO_DISTANCES, DEMO_PRESETS, demo_scenarios, load_summary,
+                                     run_demo)
 from bumperlab.scenario import parse_scenario
 
 
@@ -27,8 +29,8 @@ def test_run_demo_writes_summary_and_report(tmp_path):
         "sensors": [{"kind": "tof"}], "ground_truth": "exact"}) for i, d in enumerate((3.0, 5.0))]
     console = Console(file=open(tmp_path / "console.txt", "w"), width=200)
     summary = run_demo(tmp_path / "demo", scenarios=tiny, workers=1, console=console)
-    on_disk = json.loads((tmp_path / "demo" / "summary.json").read_text())
-    assert on_disk == summary and summary["schema"] == "bumperlab.summary/1"
+    assert load_summary(tmp_path / "demo") == summary
+    assert summary["schema"] == "bumperlab.summary/1"
     row = next(r for r in summary["rows"] if r["object"] == "A" and r["distance_m"] == 3.0)
     assert row["sensor"] == "tof" and row["n_scenes"] == 1
     assert set(row) == {"sensor", "kind", "distance_m", "object", "tpr_mean", "tpr_std",
@@ -38,5 +40,71 @@ def test_run_demo_writes_summary_and_report(tmp_path):
     assert html.count('<table class="rates"') == 4
     for name in ("tiny-3m", "tiny-5m"):
         scene = tmp_path / "demo" / "scenes" / name
-        assert (scene / "results.json").exists() and (scene / "view3d.json").exists()
+        results = json.loads((scene / "results.json").read_text())
+        assert results["scenario"]["name"] == name
+        view = json.loads((scene / "view3d.json").read_text())
+        points, matched = view["sensors"]["tof"]["points"], view["sensors"]["tof"]["matched"]
+        assert 0 < len(points) <= 4000 and len(matched) == len(points)
+        assert any(matched) and view["rig"] is not None   # the TOF sees the paper4 rig
         assert (scene / "tof" / "depth.png").exists()
+        assert (scene / "tof" / "preview" / "depth.png").exists()
+
+
+# -- what a campaign keeps of a scene ------------------------------------------------
+def test_view3d_decimates_evenly_and_keeps_each_points_flag():
+    """10 001 points (x = i mm + 0.4 mm, matched when i % 3 == 0) → 4000 kept,
+    the first and last among them, 2–3 apart, rounded to 1 mm, each with its
+    own flag; a sensor without an evaluation is all unmatched; the rig's box
+    mesh keeps its 8 corners and 12 triangles."""
+    from types import SimpleNamespace
+
+    from bumperlab.campaign.artifacts import VIEW_MAX_POINTS, view3d
+    from bumperlab.geometry import PointCloud, make_pose
+    from bumperlab.rig.primitives import Box, pose_tuple
+
+    i = np.arange(10_001)
+    cloud = PointCloud(np.column_stack([i * 1e-3 + 4e-4, np.zeros(len(i)), np.ones(len(i))]),
+                       np.zeros(3))
+    outputs = {
+        "trino": SimpleNamespace(evaluated_cloud=cloud,
+                                 evaluation=SimpleNamespace(point_matched=i % 3 == 0)),
+        "tof": SimpleNamespace(evaluated_cloud=PointCloud(np.ones((5, 3)), np.zeros(3)),
+                               evaluation=None)}
+    box = Box(pose_tuple(make_pose(None, (3.0, 0.0, 0.5))), (0.1, 1.0, 1.0))
+    view = view3d(SimpleNamespace(rig=SimpleNamespace(items=[box])), outputs)
+    pts = np.array(view["sensors"]["trino"]["points"])
+    assert len(pts) == VIEW_MAX_POINTS == 4000
+    kept = np.rint(pts[:, 0] * 1000).astype(int)
+    np.testing.assert_allclose(pts[:, 0], kept / 1000.0, atol=1e-12)   # 0.4 mm rounded off
+    assert kept[0] == 0 and kept[-1] == 10_000 and set(np.diff(kept)) == {2, 3}
+    assert view["sensors"]["trino"]["matched"] == (kept % 3 == 0).tolist()
+    assert view["sensors"]["tof"] == {"points": [[1.0, 1.0, 1.0]] * 5, "matched": [False] * 5}
+    rig = np.array(view["rig"]["vertices"])
+    assert rig.shape == (8, 3) and len(view["rig"]["faces"]) == 12
+    np.testing.assert_allclose([rig.min(0), rig.max(0)], [[2.95, -0.5, 0.0], [3.05, 0.5, 1.0]])
+    assert view3d(SimpleNamespace(rig=None), {})["rig"] is None
+
+
+def test_write_previews_colours_disparity_from_zero_to_its_maximum(tmp_path):
+    """Disparities 0, 5 and 10 px (maximum 10) take TURBO levels 1, 128 and
+    255; nan is black; a map given as a result with ``.disparity`` works the
+    same; a missing map writes nothing."""
+    import cv2
+    from types import SimpleNamespace
+
+    from bumperlab.campaign.artifacts import write_previews
+
+    lr = np.array([[np.nan, 0.0, 5.0, 10.0]])
+    ul = SimpleNamespace(disparity=np.array([[2.0, np.nan, 1.0, 0.0]]))
+    out = SimpleNamespace(capture=None, stereo=SimpleNamespace(disparity_lr=lr, disparity_ul=ul,
+                                                               disparity=None))
+    write_previews(tmp_path, {"trino": out})
+    folder = tmp_path / "trino" / "preview"
+    assert sorted(p.name for p in folder.iterdir()) == ["disparity_lr.png", "disparity_ul.png"]
+    turbo = cv2.applyColorMap(np.array([[1, 128, 255]], np.uint8), cv2.COLORMAP_TURBO)[0]
+    img = cv2.imread(str(folder / "disparity_lr.png"), cv2.IMREAD_UNCHANGED)
+    assert img.shape == (1, 4, 3) and img.dtype == np.uint8
+    assert img[0].tolist() == [[0, 0, 0], *turbo.tolist()]
+    img = cv2.imread(str(folder / "disparity_ul.png"), cv2.IMREAD_UNCHANGED)
+    assert img[0].tolist() == [turbo[2].tolist(), [0, 0, 0], turbo[1].tolist(),
+                               turbo[0].tolist()]

@@ -1,5 +1,7 @@
 """Files: atomic writes, PNG encodings, PLY round trip and bad PLY input."""
 
+import warnings
+
 import cv2
 import numpy as np
 import pytest
@@ -54,6 +56,9 @@ def test_png_round_trip_16bit(tmp_path):
 
 def test_unit_and_disparity_encodings():
     assert unit_to_u8(np.array([[0.0, 0.5, 2.0, np.nan]])).tolist() == [[0, 128, 255, 0]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # 255·inf used to warn of an overflow
+        assert unit_to_u8(np.array([np.inf, -np.inf, -3.0])).tolist() == [255, 0, 0]
     assert disparity_to_u16(np.array([[1.5, np.nan, -1.0]])).tolist() == [[384, 0, 0]]
 
 
@@ -321,3 +326,64 @@ def test_staged_output_removes_the_folders_it_made_on_failure(tmp_path):
     with staged_output(tmp_path / "a" / "b" / "out") as stage:
         (stage / "f").write_text("1")
     assert (tmp_path / "a" / "b" / "out" / "f").read_text() == "1"
+
+
+# -- the small helpers: input bytes, text and JSON writes, calibration data -------
+def test_read_input_bytes_returns_the_bytes_or_one_line(tmp_path):
+    from bumperlab.io import read_input_bytes
+
+    data = bytes(range(256)) * 3
+    (tmp_path / "f.bin").write_bytes(data)
+    assert read_input_bytes(tmp_path / "f.bin") == data
+    assert read_input_bytes(str(tmp_path / "f.bin")) == data
+    with pytest.raises(InputError, match=r"^\S*nope\.bin: no such file$"):
+        read_input_bytes(tmp_path / "nope.bin")
+    with pytest.raises(InputError, match=r"^\S*: cannot read the file \(Is a directory\)$"):
+        read_input_bytes(tmp_path)
+
+
+def test_write_text_atomic_is_utf8_with_open_permissions(tmp_path):
+    import os
+
+    from bumperlab.io.atomic import write_text_atomic
+
+    p = tmp_path / "sub" / "t.txt"
+    assert write_text_atomic(p, "σ_Z = 1.43e-3·Z² m\n") == p
+    assert p.read_bytes() == "σ_Z = 1.43e-3·Z² m\n".encode("utf-8")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert p.stat().st_mode & 0o777 == 0o666 & ~umask
+    assert [x.name for x in p.parent.iterdir()] == ["t.txt"]   # no temporary left
+
+
+def test_json_dumps_keeps_insertion_order_and_refuses_nan():
+    from bumperlab.io.atomic import json_dumps
+
+    assert json_dumps({"b": 1, "a": [0.5, None]}) == (
+        '{\n  "b": 1,\n  "a": [\n    0.5,\n    null\n  ]\n}\n')
+    with pytest.raises(ValueError):
+        json_dumps({"fpr": float("nan")})
+
+
+def test_calibration_dict_is_plain_data_with_kind_and_pose():
+    from types import SimpleNamespace
+
+    import yaml
+
+    from bumperlab.io.calibration import calibration_dict
+
+    T = np.eye(4)
+    T[:3, 3] = (0.5, -0.1, 0.9)
+    sensor = SimpleNamespace(kind="tof", T_vehicle_sensor=T, calibration=lambda: {
+        "fx": np.float32(2.5), "size": np.array([176, 144]),
+        "nested": {3: (np.int64(7), np.bool_(True))}})
+    out = calibration_dict({"front": sensor})
+    assert out["version"] == 1 and list(out["sensors"]) == ["front"]
+    entry = out["sensors"]["front"]
+    assert entry["kind"] == "tof"
+    assert entry["T_vehicle_sensor"][0] == [1.0, 0.0, 0.0, 0.5]
+    assert entry["T_vehicle_sensor"][2][3] == 0.9
+    assert entry["fx"] == 2.5 and type(entry["fx"]) is float
+    assert entry["size"] == [176, 144] and type(entry["size"][0]) is int
+    assert entry["nested"] == {"3": [7, True]} and type(entry["nested"]["3"][1]) is bool
+    assert yaml.safe_load(yaml.safe_dump(out)) == out   # safe_dump refuses numpy types

@@ -7,9 +7,10 @@ import pytest
 from bumperlab.geometry import PinholeCamera, make_pose, sensor_mount_pose
 from bumperlab.rig.primitives import Box, Tube
 from bumperlab.geometry import rot_x, rot_z
-from bumperlab.sensors.camera import (AUTO_EXPOSURE_TARGET_DN, DN_PER_RADIANCE, add_sensor_noise,
-                                      camera_rays, cos4_vignetting, encode_8bit, render_image,
-                                      render_radiance)
+from bumperlab.sensors.camera import (AUTO_EXPOSURE_LIMITS, AUTO_EXPOSURE_TARGET_DN,
+                                      DN_PER_RADIANCE, add_sensor_noise, auto_exposure_value,
+                                      camera_rays, cos4_vignetting, encode_8bit, radiance_to_dn,
+                                      render_image, render_radiance, sensor_image)
 from bumperlab.world.scene import Material, PointLight, Scene, SceneObject
 
 HEIGHT = 0.9  # camera height in these scenes, metres
@@ -223,3 +224,51 @@ def test_render_radiance_of_an_empty_scene_is_zero_and_checks_input():
         render_radiance(scene, _crop(10, 6), sensor_mount_pose(HEIGHT), rays_per_pixel=3)
     with pytest.raises(ValueError, match="4, 4"):
         render_radiance(scene, _crop(10, 6), np.eye(3))
+
+
+# -- the chain's steps on planted radiance maps ------------------------------------
+def test_radiance_to_dn_is_exposure_times_200_times_vignetting():
+    radiance = np.array([[0.0, 0.5], [1.0, 2.0]])
+    vig = np.array([[1.0, 0.25], [0.5, 1.0]])
+    y = radiance_to_dn(radiance, exposure=2.0, vignetting=vig)
+    np.testing.assert_allclose(y, [[0.0, 50.0], [200.0, 800.0]], rtol=1e-12)  # not clipped
+    np.testing.assert_allclose(radiance_to_dn(radiance), radiance * DN_PER_RADIANCE, rtol=1e-12)
+    with pytest.raises(ValueError, match="exposure"):
+        radiance_to_dn(radiance, exposure=0.0)
+    with pytest.raises(ValueError, match=r"\(h, w\)"):
+        radiance_to_dn(np.ones(3))
+
+
+def test_auto_exposure_value_from_the_median_after_vignetting():
+    """Median radiance 0.2 → 40 DN at exposure 1, so 45.9 DN (18 % of 255)
+    needs 1.1475; vignetting 0.5 everywhere halves the median and doubles
+    the exposure; a tiny or empty median is clipped or gives 1."""
+    radiance = np.array([[0.1, 0.2, 0.9], [0.2, 0.2, 0.05]])   # median 0.2
+    assert auto_exposure_value(radiance) == pytest.approx(AUTO_EXPOSURE_TARGET_DN / 40.0,
+                                                          rel=1e-12)
+    half = np.full(radiance.shape, 0.5)
+    assert auto_exposure_value(radiance, vignetting=half) == pytest.approx(
+        AUTO_EXPOSURE_TARGET_DN / 20.0, rel=1e-12)
+    assert auto_exposure_value(radiance, target_dn=80.0) == pytest.approx(2.0, rel=1e-12)
+    assert auto_exposure_value(np.full((2, 2), 1e-6)) == AUTO_EXPOSURE_LIMITS[1]
+    assert auto_exposure_value(np.full((2, 2), 1e3)) == AUTO_EXPOSURE_LIMITS[0]
+    assert auto_exposure_value(np.array([[0.0, 0.0, 5.0]])) == 1.0
+
+
+def test_sensor_image_is_the_chain_of_its_steps():
+    """Noise-free and linear, radiance 0.5 is 100 DN; gamma 2.2 gives
+    255·(100/255)^(1/2.2) = 166.6 → 167; 2.0 saturates at 255. With noise the image
+    is, draw for draw, encode(add_noise(radiance_to_dn)) of the same rng."""
+    radiance = np.array([[0.5, 2.0, 0.0]])
+    assert sensor_image(radiance, gamma=1.0, rng=None, **NOISE_FREE).tolist() == [[100, 255, 0]]
+    assert sensor_image(radiance, rng=None, **NOISE_FREE).tolist() == [[167, 255, 0]]
+    vig = np.array([[0.5, 0.5, 0.5]])
+    assert sensor_image(radiance, vignetting=vig, exposure=1.5, gamma=1.0, rng=None,
+                        **NOISE_FREE).tolist() == [[75, 255, 0]]   # 300 DN clipped
+    flat = np.full((32, 32), 0.4)
+    noisy = sensor_image(flat, rng=np.random.default_rng(3))
+    expected = encode_8bit(add_sensor_noise(radiance_to_dn(flat), rng=np.random.default_rng(3)))
+    np.testing.assert_array_equal(noisy, expected)
+    assert noisy.std() > 0
+    with pytest.raises(ValueError, match="rng"):
+        sensor_image(flat, rng=None)

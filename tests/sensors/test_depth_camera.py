@@ -65,3 +65,11 @@ def test_mount_keys_move_the_sensor():
     T = s.T_vehicle_sensor
     assert T[2, 3] == pytest.approx(0.5)
     assert np.degrees(np.arcsin(-(T[:3, :3] @ [0, 0, 1])[2])) == pytest.approx(10.0)
+
+
+def test_an_unknown_sensor_kind_is_bad_input_naming_the_known_ones():
+    from types import SimpleNamespace
+
+    from bumperlab.errors import InputError
+    with pytest.raises(InputError, match=r"sensor 'x': unknown kind 'sonar' \(known: .*tof"):
+        make_sensor("x", SimpleNamespace(kind="sonar"))

@@ -12,7 +12,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bumperlab.geometry import make_pose
+from bumperlab.errors import InputError
+from bumperlab.geometry import PinholeCamera, make_pose
 from bumperlab.rig.primitives import Box, pose_tuple
 from bumperlab.scenario import KinectConfig
 from bumperlab.sensors import make_sensor
@@ -20,10 +21,16 @@ from bumperlab.sensors.kinect import (
     MIN_SEGMENT_PX,
     REFERENCE_DEPTH_M,
     SEGMENT_MAX_DIFF_PX,
+    DotPattern,
     Kinect,
     disparity_to_depth,
+    dot_pattern,
+    expose,
     filter_small_segments,
     khoshelham_sigma,
+    match_reference,
+    reference_image,
+    render_pattern,
 )
 from bumperlab.world.scene import Material, SceneObject
 
@@ -274,3 +281,135 @@ def test_grey_bar_long_enough_is_kept(kinect, ir):
     inside = frame.depth[int(cam.cy - half_h) + 5:int(cam.cy + half_h) - 5,
                          int(cam.cx - half_w) + 1:int(np.ceil(cam.cx + half_w)) - 1]
     assert np.mean(np.abs(inside - z) < 0.05) > 0.5
+
+
+# -- the pattern, the reference and the correlator on a small camera ----------------
+# 80x60 px, f = 100 px, b = 0.1 m, reference plane at 2 m: f·b = 10 px·m, so a
+# fronto-parallel plane at Z shows the pattern shifted by d = 10·(1/Z − 1/2) px.
+_CAM = PinholeCamera.from_focal(80, 60, 100.0)
+_B, _Z0, _MARGIN = 0.1, 2.0, 12
+
+
+def _plane(z_m):
+    """Points and normals of a fronto-parallel plane at ``z_m`` seen by ``_CAM``."""
+    vv, uu = np.mgrid[0:_CAM.height, 0:_CAM.width].astype(float)
+    z = np.full(uu.shape, z_m)
+    points = np.stack([(uu - _CAM.cx) / _CAM.fx * z, (vv - _CAM.cy) / _CAM.fy * z, z], axis=-1)
+    normals = np.zeros_like(points)
+    normals[..., 2] = -1.0
+    return points, normals
+
+
+@pytest.fixture(scope="module")
+def small_pattern():
+    pattern = dot_pattern(_CAM, baseline_m=_B, rng=np.random.default_rng(5), min_depth_m=0.5)
+    reference = reference_image(pattern, _CAM, baseline_m=_B, reference_depth_m=_Z0,
+                                margin_px=_MARGIN)
+    return pattern, reference
+
+
+def test_dot_pattern_covers_the_shifted_view_and_is_the_seeds(small_pattern):
+    """The raster spans the view plus f·b/min_depth = 20 px to the left and
+    8 px on each side, 4 samples a pixel, mean 1; one seed, one pattern."""
+    pattern, _ = small_pattern
+    assert (pattern.u0, pattern.v0, pattern.oversample) == (-28.0, -8.0, 4)
+    assert pattern.raster.shape == ((60 + 16) * 4, (80 + 20 + 16) * 4)
+    assert pattern.raster.dtype == np.float32
+    assert float(pattern.raster.mean()) == pytest.approx(1.0, abs=1e-5)
+    again = dot_pattern(_CAM, baseline_m=_B, rng=np.random.default_rng(5), min_depth_m=0.5)
+    np.testing.assert_array_equal(again.raster, pattern.raster)
+    other = dot_pattern(_CAM, baseline_m=_B, rng=np.random.default_rng(6), min_depth_m=0.5)
+    assert np.abs(other.raster - pattern.raster).mean() > 0.5
+
+
+def test_render_pattern_samples_the_projector_plane_exactly():
+    """A raster that is its own column index (a ramp, which bilinear
+    interpolation reproduces exactly): a plane at 1.25 m shows, at camera
+    column u, projector column u − f·b/Z = u − 8, i.e. raster value
+    (u − 8 − u0)·oversample, whatever the row; unlit pixels are 0."""
+    ramp = DotPattern(np.tile(np.arange(600, dtype=np.float32), (300, 1)), u0=-50.0, v0=-10.0,
+                      oversample=2)
+    points, normals = _plane(1.25)
+    lit = np.ones((60, 80), bool)
+    lit[:, :10] = False
+    seen = render_pattern(points, normals, lit, ramp, _CAM, baseline_m=_B)
+    expected = (np.arange(80) - 8.0 + 50.0) * 2.0
+    np.testing.assert_allclose(seen[:, 10:], np.broadcast_to(expected[10:], (60, 70)), atol=1e-4)
+    assert (seen[:, :10] == 0).all()
+
+
+def test_reference_is_the_pattern_shifted_by_the_plane_disparity(small_pattern):
+    """The view of a plane at 1.25 m (d = 10·(1/1.25 − 1/2) = 3 px) is the
+    reference plane's view moved 3 px right: column u is reference column
+    u − 3 (stored at index u − 3 + margin)."""
+    pattern, reference = small_pattern
+    assert reference.shape == (60, 80 + 2 * _MARGIN)
+    seen = render_pattern(*_plane(1.25), np.ones((60, 80), bool), pattern, _CAM, baseline_m=_B)
+    shifted = reference[:, _MARGIN - 3:_MARGIN - 3 + 80]
+    np.testing.assert_allclose(seen, shifted, atol=1e-5)
+    assert np.abs(seen - reference[:, _MARGIN:_MARGIN + 80]).mean() > 0.3  # not a flat image
+
+
+def test_match_reference_recovers_planted_shifts(small_pattern):
+    """Left half the reference moved by 2 px, right half by 5 px: the
+    correlator finds 2 and 5 (median exact, 99 % within 1/8 px, all within
+    1/4 px, on the 1/8 grid, ZNCC 1); searched only to 4 px, the 5 px half
+    has no peak inside the range and is dropped whole; the border of half a
+    window is never valid; a flat image has nothing to correlate."""
+    _, ref = small_pattern
+    m = _MARGIN
+    image = np.concatenate([ref[:, m - 2:m - 2 + 40], ref[:, m - 5 + 40:m - 5 + 80]], axis=1)
+    disparity, score = match_reference(image, ref, d_min=-4, d_max=8, ref_offset=m)
+    assert disparity.dtype == score.dtype == np.float32
+    for half, d in ((disparity[4:-4, 4:34], 2.0), (disparity[4:-4, 46:76], 5.0)):
+        assert np.isfinite(half).all()
+        assert float(np.median(half)) == d
+        assert np.mean(np.abs(half - d) <= 0.125) > 0.99
+        assert np.abs(half - d).max() <= 0.25
+    np.testing.assert_array_equal(disparity[np.isfinite(disparity)] * 8,
+                                  np.round(disparity[np.isfinite(disparity)] * 8))
+    assert score[4:-4, 4:34].min() > 0.999 and score[4:-4, 46:76].min() > 0.999
+    assert np.isnan(disparity[:4]).all() and np.isnan(disparity[-4:]).all()
+    assert np.isnan(disparity[:, :4]).all() and np.isnan(disparity[:, -4:]).all()
+    near, _ = match_reference(image, ref, d_min=-4, d_max=4, ref_offset=m)
+    assert float(np.nanmedian(near[4:-4, 4:34])) == 2.0
+    assert np.isnan(near[4:-4, 46:76]).all()
+    flat, _ = match_reference(np.full((60, 80), 0.5), ref, d_min=-4, d_max=8, ref_offset=m)
+    assert np.isnan(flat).all()
+    with pytest.raises(InputError, match="too narrow"):
+        match_reference(image, ref, d_min=-4, d_max=12, ref_offset=m)
+    with pytest.raises(InputError, match="odd"):
+        match_reference(image, ref, d_min=-4, d_max=8, ref_offset=m, window=8)
+
+
+def test_match_reference_recovers_a_sub_pixel_depth(small_pattern):
+    """A plane at 4/3 m (d = 2.5 px) rendered through the pattern: the
+    disparity is 2.5 within 1/8 px everywhere it is valid (90 % exactly), and
+    :func:`disparity_to_depth` turns its median back into 4/3 m."""
+    pattern, ref = small_pattern
+    seen = render_pattern(*_plane(4.0 / 3.0), np.ones((60, 80), bool), pattern, _CAM,
+                          baseline_m=_B)
+    disparity, _ = match_reference(seen, ref, d_min=-4, d_max=8, ref_offset=_MARGIN)
+    inner = disparity[4:-4, 4:-4]
+    assert np.isfinite(inner).all()
+    assert np.abs(inner - 2.5).max() <= 0.125
+    assert np.mean(inner == 2.5) > 0.85
+    z = disparity_to_depth(np.median(inner), focal_px=_CAM.fx, baseline_m=_B,
+                           reference_depth_m=_Z0)
+    assert float(z) == pytest.approx(4.0 / 3.0, rel=1e-9)
+
+
+def test_expose_counts_electrons_with_shot_and_read_noise():
+    """Half a full well (20 000 e-): mean 0.5, σ = √(20 000 + 20²)/40 000 (shot
+    and read noise; the 1/1023 ADC step adds 0.3 %), levels on the 10-bit
+    grid; more than a full well saturates at 1, nothing without read noise
+    reads 0."""
+    rng = np.random.default_rng(0)
+    image = expose(np.full((100, 100), 20_000.0), rng=rng)
+    assert image.dtype == np.float32
+    assert float(image.mean()) == pytest.approx(0.5, abs=2e-4)
+    assert float(image.std()) == pytest.approx(np.sqrt(20_400.0) / 40_000.0, rel=0.03)
+    levels = image.astype(np.float64) * 1023
+    np.testing.assert_allclose(levels, np.round(levels), atol=1e-3)
+    assert (expose(np.full((4, 4), 1e6), rng=rng) == 1.0).all()
+    assert (expose(np.zeros((4, 4)), rng=rng, read_noise_e=0.0) == 0.0).all()

@@ -208,6 +208,34 @@ def test_calibration_and_resolution(tof):
     assert np.rad2deg(h) == pytest.approx(0.2865, abs=0.001)
 
 
+def test_unambiguous_range_is_c_over_twice_the_modulation():
+    assert unambiguous_range(20e6) == pytest.approx(299_792_458.0 / 4e7, rel=1e-12)  # 7.4948 m
+    assert unambiguous_range(10e6) == pytest.approx(2.0 * unambiguous_range(20e6), rel=1e-12)
+
+
+class _SwitchingConfig(TofConfig):
+    """A scenario schema that has the ``median_filter`` / ``scattering`` keys."""
+
+    median_filter: bool | None = None
+    scattering: bool | None = None
+
+
+def test_median_filter_and_scattering_switches_and_their_precedence(tof):
+    """Defaults: 3x3 median on, scattering off; the constructor's fields
+    switch them; a scenario key that is not None overrides the field; the
+    calibration records the median kernel (1 = off)."""
+    assert (tof.median_filtered, tof.scatters) == (True, False)
+    assert tof.calibration()["median_filter_px"] == MEDIAN_KERNEL_PX == 3
+    raw = TofCamera(name="tof", config=TofConfig(kind="tof"), median_filter=False, scattering=True)
+    assert (raw.median_filtered, raw.scatters) == (False, True)
+    assert raw.calibration()["median_filter_px"] == 1
+    keyed = TofCamera(name="tof", config=_SwitchingConfig(kind="tof", median_filter=False,
+                                                          scattering=True))
+    assert (keyed.median_filtered, keyed.scatters) == (False, True)
+    unset = TofCamera(name="tof", config=_SwitchingConfig(kind="tof"), median_filter=False)
+    assert (unset.median_filtered, unset.scatters) == (False, False)
+
+
 def test_subrays_must_be_square():
     # the sub-rays lie on a k x k grid; the scenario refuses any other count
     from bumperlab.errors import ScenarioError
@@ -316,3 +344,13 @@ def test_bright_near_plate_pulls_a_dark_far_wall_toward_it(ir, wall):
     assert near < far < 3.0                      # the pull fades away from the plate
     plate_px = np.mean(f1.range_m[rows, u0 - 20]) - np.mean(f0.range_m[rows, u0 - 20])
     assert abs(plate_px) < 0.01                  # the bright plate itself barely moves
+
+
+def test_sample_correlation_takes_a_single_pixel_as_plain_numbers():
+    """One pixel given as a complex and a float (no arrays): four samples whose
+    demodulation returns the planted phase; B = 1000 e-, A = 100 e-, φ = 0."""
+    samples, saturated = sample_correlation(100.0 + 0.0j, 1000.0, rng=np.random.default_rng(0),
+                                            read_noise_e=0.0)
+    assert samples.shape == (4,) and not saturated
+    ideal = 1000.0 + (2.0 / np.pi) * 100.0 * np.cos(np.arange(4) * np.pi / 2)
+    assert np.all(np.abs(samples - ideal) < 6 * np.sqrt(ideal))    # shot noise only

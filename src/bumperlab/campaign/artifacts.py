@@ -18,7 +18,26 @@ def _subsample(n: int, k: int) -> np.ndarray:
 
 
 def view3d(sim, outputs) -> dict:
-    """Points coloured matched / false per sensor and the rig mesh (decimated)."""
+    """Points coloured matched / false per sensor and the rig mesh (decimated).
+
+    Parameters
+    ----------
+    sim : object
+        The built simulation; ``sim.rig`` (None for no rig) has ``items``,
+        each with ``to_mesh()``.
+    outputs : dict
+        Sensor name → output with ``evaluated_cloud.points`` (n, 3) metres and
+        ``evaluation`` (None, or with ``point_matched`` (n,) bool).
+
+    Returns
+    -------
+    dict
+        ``rig``: None or ``{"vertices": [[x, y, z], ...] (metres, rounded to
+        0.1 mm), "faces": [[i, j, k], ...]}``; ``sensors``: name →
+        ``{"points": ..., "matched": ...}``, at most :data:`VIEW_MAX_POINTS`
+        evenly spaced points (first and last kept), rounded to 1 mm, and
+        their matched flags (all False without an evaluation).
+    """
     view: dict = {"sensors": {}, "rig": None}
     if sim.rig is not None:
         import trimesh
@@ -52,7 +71,24 @@ def _colourised(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 def write_previews(scene_dir: Path, outputs) -> None:
     """False-colour previews of depth and disparity maps for people (the
-    16-bit PNGs keep the numbers; these are for the report's eyes)."""
+    16-bit PNGs keep the numbers; these are for the report's eyes).
+
+    Parameters
+    ----------
+    scene_dir : Path
+        The scene's folder; writes ``<name>/preview/<map>.png`` in it.
+    outputs : dict
+        Sensor name → output with ``capture`` (a
+        :class:`~bumperlab.sensors.base.DepthCapture` gives ``depth.png``,
+        0–8 m) and ``stereo`` (None, or a result whose ``disparity_lr``,
+        ``disparity_ul``, ``disparity`` maps, arrays or objects with a
+        ``disparity`` array, give one PNG each, 0 to the map's maximum, px).
+
+    Notes
+    -----
+    Each PNG is 8-bit BGR, colour map TURBO: values scaled linearly from the
+    range to levels 1–255 (clipped); black (0, 0, 0) where the map is nan.
+    """
     import cv2
 
     from bumperlab.io.atomic import write_bytes_atomic
@@ -76,7 +112,18 @@ def write_previews(scene_dir: Path, outputs) -> None:
 
 
 def write_scene_artifacts(scene_dir: Path, results: dict, sim, outputs) -> None:
-    """``results.json``, raw captures, detections, previews and ``view3d.json``."""
+    """``results.json``, raw captures, detections, previews and ``view3d.json``.
+
+    Parameters
+    ----------
+    scene_dir : str or Path
+        The scene's folder (``scenes/<name>`` of a campaign).
+    results : dict
+        The scene's ``results.json`` document (CONTRACT).
+    sim, outputs
+        As :func:`bumperlab.pipeline.evaluate` returns them (see
+        :func:`view3d`, :func:`write_previews`).
+    """
     from bumperlab.pipeline import write_captures, write_detections
 
     scene_dir = Path(scene_dir)

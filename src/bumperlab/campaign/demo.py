@@ -31,6 +31,14 @@ def demo_scenarios(*, quick: bool = False) -> list[Scenario]:
     ----------
     quick : bool
         One scene (the workshop) per distance instead of three.
+
+    Returns
+    -------
+    list of Scenario
+        Presets (outer) by :data:`DEMO_DISTANCES` (inner): 9 scenes, 3 with
+        ``quick``; named ``<preset>-<distance>m``, seed ``100·i + distance``
+        (i the preset's position), every one with :data:`DEMO_SENSORS` and
+        lidar ground truth.
     """
     presets = ("workshop",) if quick else DEMO_PRESETS
     out = []
@@ -63,13 +71,17 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
 
     Parameters
     ----------
-    out_dir : path
+    out_dir : str or Path
+        Replaced whole on success (:func:`~bumperlab.io.atomic.staged_output`).
     quick : bool
         One scene per distance.
     workers : int, optional
         Processes (default: up to 2).
     scenarios : list of Scenario, optional
         Run these instead of the built-in ones (tests, custom campaigns).
+    console : rich.console.Console, optional
+        Where the progress bar and the closing line go (default: stderr); the
+        tables are printed to stdout.
 
     Returns
     -------
@@ -106,5 +118,16 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
 
 
 def load_summary(out_dir: str | Path) -> dict:
-    """Read a demo's ``summary.json``."""
+    """Read a demo's ``summary.json``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder :func:`run_demo` wrote.
+
+    Returns
+    -------
+    dict
+        The summary document, as :func:`run_demo` returned it.
+    """
     return json.loads((Path(out_dir) / "summary.json").read_text())

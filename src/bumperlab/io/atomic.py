@@ -19,7 +19,23 @@ from bumperlab.errors import InputError
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` via a temporary file and an atomic rename."""
+    """Write ``data`` to ``path`` via a temporary file and an atomic rename.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its missing parent folders are made. A reader sees the old
+        content or the new one, never part of it.
+    data : bytes
+        The whole content.
+
+    Returns
+    -------
+    Path
+        ``path``, with the permissions ``open()`` would give (0666 less the
+        umask); on any failure the temporary file is removed and ``path`` is
+        left as it was.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -42,13 +58,42 @@ def _umask() -> int:
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
-    """UTF-8 text version of :func:`write_bytes_atomic`."""
+    """UTF-8 text version of :func:`write_bytes_atomic`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    text : str
+        Written encoded as UTF-8, line ends as given.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def json_dumps(obj) -> str:
     """Stable JSON (sorted keys would reorder the contract's blocks: keep
-    insertion order, fixed indentation, no NaN)."""
+    insertion order, fixed indentation, no NaN).
+
+    Parameters
+    ----------
+    obj : object
+        Plain data (dict, list, str, int, float, bool, None).
+
+    Returns
+    -------
+    str
+        Indented by 2, keys in insertion order, ending in one newline.
+
+    Raises
+    ------
+    ValueError
+        ``obj`` holds a NaN or an infinity (JSON has neither).
+    """
     return json.dumps(obj, indent=2, allow_nan=False) + "\n"
 
 
@@ -86,8 +131,13 @@ def staged_output(out_dir: str | Path):
 
     Parameters
     ----------
-    out_dir : path
+    out_dir : str or Path
         The command's ``--out`` folder.
+
+    Yields
+    ------
+    Path
+        The stage folder (empty, mode 0700 while written) to write into.
 
     Raises
     ------

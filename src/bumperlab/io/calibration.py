@@ -20,7 +20,23 @@ def _plain(obj):
 
 def calibration_dict(sensors: dict) -> dict:
     """``{"version": 1, "sensors": {name: {...}}}`` from the sensors' own
-    :meth:`calibration` plus their kind and ``T_vehicle_sensor``."""
+    :meth:`calibration` plus their kind and ``T_vehicle_sensor``.
+
+    Parameters
+    ----------
+    sensors : dict of str to Sensor
+        Name → sensor; each has ``kind``, ``T_vehicle_sensor`` (4, 4) and
+        ``calibration()``.
+
+    Returns
+    -------
+    dict
+        ``version`` (1), ``frame`` (the vehicle frame's convention, text) and
+        ``sensors``: name → ``kind``, ``T_vehicle_sensor`` (nested lists,
+        metres) and the keys of ``calibration()`` (which override those two),
+        all as plain Python values (numpy arrays and scalars converted), in
+        the order of ``sensors``.
+    """
     out = {}
     for name, s in sensors.items():
         entry = {"kind": s.kind, "T_vehicle_sensor": np.asarray(s.T_vehicle_sensor).tolist()}

@@ -28,6 +28,13 @@ def make_sensor(name: str, config):
     config : pydantic model
         One entry of ``Scenario.sensors``.
 
+    Returns
+    -------
+    Sensor
+        The class registered for ``config.kind`` (:class:`TrinocularCamera`,
+        :class:`StereoCamera`, :class:`Kinect`, :class:`TofCamera`,
+        :class:`Lidar2D`), built as ``cls(name=name, config=config)``.
+
     Raises
     ------
     InputError
@@ -35,7 +42,10 @@ def make_sensor(name: str, config):
     """
     import importlib
 
-    target = _REGISTRY.get(config.kind)
+    target = _REGISTRY.get(getattr(config, "kind", None))
+    if target is None:
+        raise InputError(f"sensor '{name}': unknown kind {getattr(config, 'kind', None)!r} "
+                         f"(known: {', '.join(sorted(_REGISTRY))})")
     module_name, cls_name = target.split(":")
     try:
         module = importlib.import_module(module_name)

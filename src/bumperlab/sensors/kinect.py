@@ -293,6 +293,11 @@ def dot_pattern(camera: PinholeCamera, *, baseline_m: float, rng: np.random.Gene
     Returns
     -------
     DotPattern
+        A raster that covers the camera's view plus the shift ``f·b/min_depth``
+        to the left and 8 px on every side; ``Poisson(dots_per_pixel · area)``
+        dots at uniform positions with amplitudes uniform in [0.5, 1],
+        normalised to a mean of 1. The same ``rng`` state gives the same
+        pattern.
     """
     shift = camera.fx * baseline_m / min_depth_m
     margin = 8.0
@@ -375,7 +380,9 @@ def render_pattern(points: np.ndarray, normals: np.ndarray, lit: np.ndarray,
     lit : (h, w) bool
         False where no dot can land (projector shadow, nothing hit).
     pattern : DotPattern
+        The projector's raster (:func:`dot_pattern`).
     camera : PinholeCamera
+        The IR camera (only ``fx``, ``cx``, ``cy`` are used, square pixels).
     baseline_m : float
         Projector offset along the optical +x, metres.
     u_first : int
@@ -406,13 +413,17 @@ def reference_image(pattern: DotPattern, camera: PinholeCamera, *, baseline_m: f
     Parameters
     ----------
     pattern : DotPattern
+        The projector's raster (:func:`dot_pattern`).
     camera : PinholeCamera
+        The IR camera.
     baseline_m : float
+        Projector offset along the optical +x, metres.
     reference_depth_m : float
         Distance of the fronto-parallel reference plane, metres.
     margin_px : int
         Extra columns on each side, so that shifted windows stay inside.
     subsamples : int
+        Sub-samples per pixel and axis (:func:`render_pattern`).
 
     Returns
     -------
@@ -456,16 +467,20 @@ def expose(electrons: np.ndarray, *, rng: np.random.Generator, full_well_e: floa
     Parameters
     ----------
     electrons : (h, w) float
-        Expected photo-electrons per pixel.
+        Expected photo-electrons per pixel (clipped to 0–10 full wells).
     rng : numpy.random.Generator
+        Draws the Poisson counts, then one normal per pixel.
     full_well_e, read_noise_e : float
-        Electrons.
+        Full-well capacity and read noise (r.m.s.), electrons.
     adc_bits : int
+        ADC resolution, bits.
 
     Returns
     -------
     image : (h, w) float32
-        0–1 (1 = full well, saturated).
+        0–1 in steps of ``1/(2**adc_bits − 1)`` (1 = full well, saturated):
+        ``round((Poisson(e) + N(0, read_noise_e)) / full_well_e · levels)``
+        clipped to the levels.
     """
     e = rng.poisson(np.clip(electrons, 0.0, 10.0 * full_well_e)).astype(np.float64)
     e += rng.normal(0.0, read_noise_e, e.shape)
@@ -755,7 +770,16 @@ class Kinect(DepthCamera):
         return (self.config.window / cam.fx, self.config.window / cam.fy)
 
     def calibration(self) -> dict:
-        """Intrinsics, baseline, range and ``T_vehicle_sensor`` as plain data."""
+        """Intrinsics, baseline, range and ``T_vehicle_sensor`` as plain data.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``intrinsics`` (:meth:`PinholeCamera.to_dict`, pixels),
+            ``baseline_m``, ``reference_depth_m``, ``range_m`` [min, max]
+            (metres), ``window`` (pixels), ``subpixel`` (steps per pixel),
+            ``T_vehicle_sensor`` (nested lists).
+        """
         lo, hi = self.range_m
         return self._calibration(intrinsics=self.camera.to_dict(), baseline_m=self.baseline_m,
                                  reference_depth_m=REFERENCE_DEPTH_M, range_m=[lo, hi],

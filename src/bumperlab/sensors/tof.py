@@ -236,7 +236,18 @@ AMPLITUDE_THRESHOLD = 2.5e-4
 
 
 def unambiguous_range(modulation_hz: float) -> float:
-    """Non-ambiguity range ``L = c/(2·f_mod)``, metres (7.49 m at 20 MHz)."""
+    """Non-ambiguity range ``L = c/(2·f_mod)``, metres (7.49 m at 20 MHz).
+
+    Parameters
+    ----------
+    modulation_hz : float
+        Modulation frequency f_mod, Hz.
+
+    Returns
+    -------
+    float
+        L, metres: a target at distance r reads as ``r mod L``.
+    """
     return SPEED_OF_LIGHT / (2.0 * modulation_hz)
 
 
@@ -277,8 +288,11 @@ def sample_correlation(phasor: np.ndarray, offset_e: np.ndarray, *, rng: np.rand
     offset_e : (...) float
         B, electrons per sample.
     rng : numpy.random.Generator
+        Draws the Poisson counts, then one normal per sample.
     full_well_e, read_noise_e : float
+        Full-well capacity and read noise (r.m.s.), electrons.
     adc_bits : int
+        ADC resolution, bits.
 
     Returns
     -------
@@ -287,6 +301,8 @@ def sample_correlation(phasor: np.ndarray, offset_e: np.ndarray, *, rng: np.rand
     saturated : (...) bool
         A sample reached the full well.
     """
+    phasor = np.asarray(phasor)
+    offset_e = np.asarray(offset_e, dtype=np.float64)
     k = np.arange(4).reshape((4,) + (1,) * np.ndim(offset_e))
     ideal = offset_e[None] + (2.0 / np.pi) * np.real(phasor[None] * np.exp(-0.5j * np.pi * k))
     e = rng.poisson(np.clip(ideal, 0.0, 10.0 * full_well_e)).astype(np.float64)
@@ -524,6 +540,7 @@ class TofCamera(DepthCamera):
 
     @property
     def modulation_hz(self) -> float:
+        """Modulation frequency of the LEDs, Hz (20 MHz on the SR3000)."""
         return float(self.config.modulation_hz)
 
     @property
@@ -555,7 +572,16 @@ class TofCamera(DepthCamera):
         return float(self.unambiguous_range_m)
 
     def calibration(self) -> dict:
-        """Intrinsics, modulation and ``T_vehicle_sensor`` as plain data."""
+        """Intrinsics, modulation and ``T_vehicle_sensor`` as plain data.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``intrinsics`` (:meth:`PinholeCamera.to_dict`, pixels),
+            ``modulation_hz``, ``unambiguous_range_m`` (metres),
+            ``amplitude_threshold`` (0–1), ``median_filter_px`` (3, or 1 when
+            the median filter is off), ``T_vehicle_sensor`` (nested lists).
+        """
         return self._calibration(intrinsics=self.camera.to_dict(),
                                  modulation_hz=self.modulation_hz,
                                  unambiguous_range_m=self.unambiguous_range_m,
