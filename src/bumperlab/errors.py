@@ -26,5 +26,6 @@ class ScenarioError(InputError):
     """A scenario file that cannot be read or does not validate."""
 
 
-class SensorFault(BumperlabError):
-    """A sensor input that is missing, stale, frozen or implausible."""
+# A missing, stale, frozen or implausible sensor input is not an exception:
+# the bumper turns it into a STOP decision that names the fault
+# (bumperlab.bumper.decision.stop_for_faults).

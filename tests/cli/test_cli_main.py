@@ -8,7 +8,7 @@ import typer
 import yaml
 
 from bumperlab import cli
-from bumperlab.errors import BumperlabError, InputError, ScenarioError, SensorFault
+from bumperlab.errors import BumperlabError, InputError, ScenarioError
 
 
 @pytest.fixture
@@ -56,10 +56,9 @@ def test_usage_error_line_without_a_context_names_the_command_from_the_args():
 
 def test_exception_classes_map_to_exit_codes(capsys, monkeypatch):
     """InputError and its ScenarioError are bad input (exit 2, the message);
-    any other BumperlabError, a SensorFault included, is an internal fault
+    any other BumperlabError is an internal fault
     (exit 1); a call that raises nothing returns its value."""
     assert issubclass(ScenarioError, InputError) and issubclass(InputError, BumperlabError)
-    assert issubclass(SensorFault, BumperlabError) and not issubclass(SensorFault, InputError)
 
     monkeypatch.delenv("BUMPERLAB_DEBUG", raising=False)   # no traceback after the line
 
@@ -69,9 +68,6 @@ def test_exception_classes_map_to_exit_codes(capsys, monkeypatch):
     for exc, code, line in [
             (ScenarioError("s.yaml: version: unsupported version 2"), 2,
              "bumperlab: error: s.yaml: version: unsupported version 2"),
-            (SensorFault("lidar: stale scan"), 1,
-             "bumperlab: internal error: SensorFault: lidar: stale scan (please report; set "
-             "BUMPERLAB_DEBUG=1 for a traceback)"),
             (BumperlabError("embreex is not installed"), 1,
              "bumperlab: internal error: BumperlabError: embreex is not installed (please "
              "report; set BUMPERLAB_DEBUG=1 for a traceback)")]:
