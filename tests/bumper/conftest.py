@@ -86,3 +86,47 @@ def run(vehicle):
                                detector_latency_s=LATENCY_S, frame_rate_hz=FRAME_RATE_HZ,
                                rng=np.random.default_rng(seed), **options)
     return _run
+
+
+def rig_capture(rng, *, disparity_px=20, flat=None, shape=(480, 640)):
+    """A rectified trinocular capture of a textured plane at one disparity.
+
+    The plane's texture is blocks of 8 px with random greys (sharp edges, as
+    the matcher needs); u_R = u_L − d, v_U = v_L + d; sensor noise σ = 5 DN.
+    ``flat`` = (y0, y1, x0, x1): a uniformly grey region of the plane itself
+    (a blank poster), seen by all three cameras at their own shift.
+    """
+    h, w = shape
+    d = disparity_px
+    blocks = rng.integers(40, 220, ((h + 2 * d) // 8 + 1, (w + 2 * d) // 8 + 1))
+    plane = np.kron(blocks, np.ones((8, 8)))[:h + 2 * d, :w + 2 * d].astype(float)
+    if flat is not None:
+        y0, y1, x0, x1 = flat
+        plane[d + y0:d + y1, d + x0:d + x1] = 130.0
+    views = {"left": plane[d:d + h, d:d + w],          # plane pixel (v + d, u + d)
+             "right": plane[d:d + h, 2 * d:2 * d + w],  # Right at u sees Left's u + d
+             "up": plane[0:h, d:d + w]}                 # Up at v sees Left's v − d
+    from bumperlab.geometry import PinholeCamera
+    from bumperlab.sensors.base import CameraImage, StereoCapture
+
+    cam = PinholeCamera.from_focal(w, h, 500.0)
+    images = {k: CameraImage(np.clip(v + rng.normal(0, 5, v.shape), 0, 255).astype(np.uint8),
+                             cam, np.eye(4)) for k, v in views.items()}
+    return StereoCapture(images=images, baseline_lr_m=0.2, baseline_lu_m=0.2)
+
+
+def covered(cap, camera, region, rng, *, noise=5.0):
+    """``cap`` with ``camera``'s lens covered over region = (y0, y1, x0, x1):
+    uniform grey behind the sensor's own noise."""
+    from dataclasses import replace
+
+    y0, y1, x0, x1 = region
+    img = cap.images[camera].image.copy()
+    img[y0:y1, x0:x1] = np.clip(128 + rng.normal(0, noise, (y1 - y0, x1 - x0)), 0, 255)
+    return replace(cap, images={**cap.images, camera: replace(cap.images[camera], image=img)})
+
+
+@pytest.fixture
+def lens():
+    """Synthetic rig views: ``capture(rng, ...)`` and ``covered(cap, camera, region, rng)``."""
+    return SimpleNamespace(capture=rig_capture, covered=covered)

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from bumperlab.bumper.monitor import (FaultMonitor, age_faults, coverage_faults, image_faults,
-                                      point_faults)
+from bumperlab.bumper.monitor import (FaultMonitor, age_faults, coverage_faults,
+                                      frame_image_faults, image_faults, named_images,
+                                      point_faults, texture_faults)
 from bumperlab.geometry import PinholeCamera, PointCloud
 from bumperlab.sensors.base import CameraImage, StereoCapture
 
@@ -162,3 +163,98 @@ def test_coverage_faults():
     assert coverage_faults(section, np.ones(4, bool)) == []
     f = coverage_faults(section, np.array([True, False, False, True]))
     assert _kinds(f) == ["implausible"] and "misses 2 of 4" in f[0] and "x = 6.30 m" in f[0]
+
+
+# --- a partly covered lens: texture_faults ---------------------------------------------
+
+def _region(fault):
+    import re
+
+    m = re.search(r"x (\d+)–(\d+), y (\d+)–(\d+) px", fault)
+    x0, x1, y0, y1 = map(int, m.groups())
+    return y0, y1, x0, x1
+
+
+def test_a_textured_rig_view_has_no_texture_fault(lens):
+    rng = np.random.default_rng(20)
+    assert texture_faults(lens.capture(rng)) == []
+    # a region that is flat in the scene is flat in every camera: no fault
+    assert texture_faults(lens.capture(rng, flat=(100, 300, 150, 450))) == []
+
+
+@pytest.mark.parametrize("camera, partners", [("left", "right, up"), ("right", "left"),
+                                              ("up", "left")])
+def test_a_partly_covered_lens_is_a_fault_naming_the_camera_and_region(lens, camera, partners):
+    rng = np.random.default_rng(21)
+    cap = lens.capture(rng)
+    patch = (180, 300, 240, 400)               # 160 x 120 px: 6 % of the image
+    f = texture_faults(lens.covered(cap, camera, patch, rng))
+    assert len(f) == 1 and f[0].startswith("implausible")
+    assert f"camera {camera!r}" in f[0] and f"where {partners} sees texture" in f[0]
+    y0, y1, x0, x1 = _region(f[0])
+    # the reported region lies within the patch, to a tile's width
+    assert patch[0] - 48 <= y0 <= y1 <= patch[1] + 48 and patch[2] - 48 <= x0 <= x1 <= patch[3] + 48
+    assert (y1 - y0) * (x1 - x0) >= 0.5 * 120 * 160
+    # a patch smaller than a tile (32 x 32 px) is not caught
+    assert texture_faults(lens.covered(cap, camera, (220, 252, 300, 332), rng)) == []
+
+
+def test_the_partner_is_searched_over_the_disparity_range(lens):
+    # a fronto-parallel plane 1.25 m away: 80 px disparity; the scene is flat
+    # where Left looks (x 200–300 px) and textured 80 px further in Right
+    rng = np.random.default_rng(22)
+    cap = lens.capture(rng, disparity_px=80, flat=(150, 350, 200, 300))
+    assert texture_faults(cap) == []
+    # a grey Left lens there, where the scene is textured, is caught
+    near = lens.capture(rng, disparity_px=80)
+    f = texture_faults(lens.covered(near, "left", (150, 350, 200, 300), rng))
+    assert len(f) == 1 and "camera 'left'" in f[0]
+
+
+def test_frame_image_faults_judge_images_alone_first(lens):
+    rng = np.random.default_rng(23)
+    cap = lens.capture(rng)
+    black = lens.covered(cap, "left", (0, 480, 0, 640), rng, noise=0.0)
+    from dataclasses import replace
+
+    black = replace(black, images={**black.images, "left": replace(
+        black.images["left"], image=np.zeros((480, 640), np.uint8))})
+    f = frame_image_faults(black)
+    assert len(f) == 1 and "'left' is black" in f[0]
+    assert frame_image_faults(cap) == []
+    assert len(frame_image_faults(lens.covered(cap, "up", (100, 300, 200, 500), rng))) == 1
+
+
+# --- one helper for the images the bumper judges ----------------------------------------
+
+def test_named_images_skip_a_depth_sensors_intensity_image():
+    from bumperlab.sensors.base import DepthCapture, ScanCapture
+
+    cam = PinholeCamera.from_focal(64, 48, 50.0)
+    img = np.zeros((48, 64), np.uint8)
+    depth = DepthCapture(np.ones((48, 64), np.float32), np.zeros((48, 64), np.float32),
+                         "amplitude", cam, np.eye(4))
+    scan = ScanCapture(np.zeros(3), np.ones(3), np.ones(3), np.eye(4))
+    assert named_images(depth) == [] and named_images(scan) == [] and named_images(None) == []
+    assert [n for n, _ in named_images({"left": img, "right": None})] == ["left", "right"]
+    assert [n for n, _ in named_images([img, img])] == ["image[0]", "image[1]"]
+    assert named_images(CameraImage(img, cam, np.eye(4)))[0][1] is img
+    with pytest.raises(TypeError):
+        named_images(42)
+
+
+def test_a_tof_frame_under_a_monitor_is_not_stopped_for_its_dark_amplitude():
+    # the amplitude image of a TOF is 99 % black by nature (1/r² LED light)
+    from bumperlab.sensors.base import DepthCapture
+
+    rng = np.random.default_rng(24)
+    cam = PinholeCamera.from_focal(176, 144, 200.0)
+    amplitude = np.zeros((144, 176), np.float32)
+    amplitude[60:62, 80:82] = 0.3
+    mon = FaultMonitor(frame_rate_hz=25.0)
+    for i in range(3):
+        cap = DepthCapture(np.full((144, 176), 3.0, np.float32), amplitude + 1e-4 * i,
+                           "amplitude", cam, np.eye(4), timestamp_s=0.04 * i)
+        assert image_faults(cap.intensity, name="amplitude")       # alone: "black"
+        assert mon.check(cap.timestamp_s, cap.timestamp_s + 0.01, images=cap,
+                         points=_points(rng)) == []

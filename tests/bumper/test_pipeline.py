@@ -238,3 +238,147 @@ def test_the_cross_section_must_be_seen_within_the_range(scene, run):
     assert run(pc, in_view=camera, sensor_range_m=10.0)[0].decision is Decision.CLEAR
     d, _ = run(pc, in_view=camera, sensor_range_m=4.0)
     assert d.decision is Decision.STOP and "field of view misses" in d.reason
+
+
+# --- a partly covered lens -------------------------------------------------------------
+
+def test_a_partly_covered_lens_stops_with_and_without_a_monitor(scene, run, timing, lens):
+    rng = np.random.default_rng(50)
+    pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0))
+    cap = lens.capture(rng)
+    assert run(pc, images=cap)[0].decision is Decision.CLEAR
+    covered = lens.covered(cap, "left", (120, 360, 160, 480), rng)     # the centre 25 %
+    d, obstacles = run(pc, images=covered)
+    assert d.decision is Decision.STOP and "camera 'left'" in d.reason and len(obstacles) == 0
+    mon = FaultMonitor(frame_rate_hz=timing.frame_rate_hz, latency_s=timing.latency_s)
+    d, _ = run(pc, monitor=mon, timestamp_s=0.0, now_s=timing.latency_s, images=covered)
+    assert d.decision is Decision.STOP and "covered or smudged" in d.reason
+
+
+def test_a_rendered_left_lens_covered_over_its_centre_is_a_fault():
+    # the reviewer's case: paper4 rig 4 m ahead in the open hall; with the
+    # centre half (each side) of the Left image a uniform grey the matcher
+    # finds ~700 points, none on the rig, and said CLEAR
+    from dataclasses import replace
+
+    from bumperlab.bumper.monitor import texture_faults
+    from bumperlab.pipeline import build, capture_all
+    from bumperlab.scenario import parse_scenario
+
+    sc = parse_scenario({"version": 1, "name": "cover", "environment": {"preset": "open-hall"},
+                         "rig": {"model": "paper4", "distance_m": 4.0},
+                         "sensors": [{"kind": "trinocular"}], "ground_truth": "exact"},
+                        source="test")
+    cap = capture_all(build(sc))["trinocular"].capture
+    assert texture_faults(cap) == []
+    for side in (0.25, 0.5, 0.7):          # share of each side of the image
+        left = cap.images["left"].image.copy()
+        h, w = left.shape
+        y0, x0 = int(h * (1 - side) / 2), int(w * (1 - side) / 2)
+        left[y0:h - y0, x0:w - x0] = int(np.median(left))
+        f = texture_faults(replace(cap, images={**cap.images, "left": replace(
+            cap.images["left"], image=left)}))
+        assert len(f) == 1 and "camera 'left'" in f[0], side
+
+
+# --- a planar lidar vouches for its plane only -----------------------------------------
+
+def _lidar(**mount):
+    from bumperlab.scenario import Lidar2dConfig
+    from bumperlab.sensors.lidar2d import Lidar2D
+
+    return Lidar2D("lms", Lidar2dConfig(kind="lidar2d", **mount))
+
+
+def _empty_scan(lidar):
+    return PointCloud(np.zeros((0, 3)), lidar.origin())
+
+
+@pytest.mark.parametrize("mount, decision, words", [
+    ({"mount_height_m": 0.12}, Decision.CLEAR, "no cluster"),
+    ({"mount_height_m": 0.07}, Decision.CLEAR, "no cluster"),
+    # level at 0.5 m: it passes over the Ø200 mm lying test piece
+    ({"mount_height_m": 0.5}, Decision.SLOW,
+     "its scan plane at 0.50 m cannot see the lying test piece (top 0.20 m)"),
+    # at 0.2 m the spot's top half (up to 38 mm across at 6.5 m) passes over the piece
+    ({}, Decision.SLOW, "at 0.20 m cannot see the lying test piece"),
+    # 0.12 m, tilted 1° up: 0.23 m at the stop zone's end (S = 6.48 m)
+    ({"mount_height_m": 0.12, "tilt_deg": -1.0}, Decision.SLOW, "at 0.12–0.23 m cannot see"),
+    # 0.03 m, tilted 1° up: within the 0.05 m floor margin for the first 1.1 m
+    ({"mount_height_m": 0.03, "tilt_deg": -1.0}, Decision.SLOW, "dips into the floor margin"),
+])
+def test_a_planar_lidar_clears_the_path_only_when_its_plane_cuts_the_lying_piece(
+        run, mount, decision, words):
+    lidar = _lidar(**mount)
+    d, _ = run(_empty_scan(lidar), min_points=0, min_cluster_points=2, in_view=lidar.in_view,
+               sensor_range_m=lidar.max_range_m, scan_plane=lidar.scan_plane)
+    assert d.decision is decision and words in d.reason, d.reason
+    # without the plane's height the bumper takes the scan's CLEAR at its word
+    d, _ = run(_empty_scan(lidar), min_points=0, in_view=lidar.in_view,
+               sensor_range_m=lidar.max_range_m)
+    assert d.decision is Decision.CLEAR
+
+
+def test_a_planar_lidar_turned_away_still_stops(run):
+    # backwards; short of the stop zone's end (6.48 m); 0.12 m up tilted 1°
+    # down, into the floor 6.9 m ahead: below the path from its stop zone's end on
+    for mount in ({"yaw_deg": 180.0}, {"mount_height_m": 0.12, "max_range_m": 4.0},
+                  {"mount_height_m": 0.12, "tilt_deg": 1.0}):
+        lidar = _lidar(**mount)
+        d, _ = run(_empty_scan(lidar), min_points=0, in_view=lidar.in_view,
+                   sensor_range_m=lidar.max_range_m, scan_plane=lidar.scan_plane)
+        assert d.decision is Decision.STOP and "field of view misses" in d.reason
+
+
+def test_a_low_scan_plane_is_not_taken_for_the_floor(run):
+    # a lidar 0.1 m up: 0.1 m is within the floor fit's 0.1 m of the expected
+    # floor, so a fitted "floor" through its own scan would remove the lying
+    # piece 3 m ahead (and the walls) as floor
+    lidar = _lidar(mount_height_m=0.1)
+    a = np.deg2rad(np.arange(-90.0, 90.5, 0.5))
+    r = np.where(np.abs(a) < np.deg2rad(5.0), 3.0 / np.cos(a), 7.0)
+    scan = PointCloud(np.column_stack([r * np.cos(a), r * np.sin(a), np.full(len(a), 0.1)]),
+                      lidar.origin())
+    d, _ = run(scan, min_points=0, min_cluster_points=2, in_view=lidar.in_view,
+               sensor_range_m=lidar.max_range_m, scan_plane=lidar.scan_plane)
+    assert d.decision is Decision.STOP and d.nearest_obstacle_m == pytest.approx(3.0, abs=0.01)
+    d, _ = run(scan, min_points=0, min_cluster_points=2, in_view=lidar.in_view,
+               sensor_range_m=lidar.max_range_m)          # the floor fitted through the scan
+    assert d.decision is Decision.CLEAR
+
+
+@pytest.mark.parametrize("height_m, decision", [(0.5, "slow"), (0.1, "stop")])
+def test_a_rendered_lidar_over_the_lying_piece_slows(height_m, decision):
+    # EN 1525 rig 3 m ahead: the lying Ø200 mm cylinder and the standing Ø70 mm one
+    from bumperlab import pipeline
+    from bumperlab.scenario import parse_scenario
+
+    sc = parse_scenario({"version": 1, "name": "lid", "environment": {"preset": "open-hall"},
+                         "rig": {"model": "en1525", "distance_m": 3.0},
+                         "sensors": [{"kind": "lidar2d", "mount_height_m": height_m}],
+                         "ground_truth": "exact"}, source="test")
+    _, outputs = pipeline.simulate_and_detect(sc)
+    d = outputs["lidar2d"].decision
+    assert d.to_dict()["decision"] == decision, d.reason
+    if decision == "stop":
+        assert d.nearest_obstacle_m == pytest.approx(3.0, abs=0.05)
+
+
+def test_a_tof_frame_under_a_monitor_is_judged_by_its_points_not_its_amplitude():
+    from bumperlab.bumper import bumper_decision
+    from bumperlab.pipeline import build, capture_all
+    from bumperlab.scenario import Vehicle, parse_scenario
+    from bumperlab.sensors.base import depth_to_points
+
+    sc = parse_scenario({"version": 1, "name": "tof", "environment": {"preset": "open-hall"},
+                         "rig": {"model": "paper4", "distance_m": 3.0},
+                         "sensors": [{"kind": "tof"}], "ground_truth": "exact"}, source="test")
+    cap = capture_all(build(sc))["tof"].capture
+    assert np.mean(cap.intensity <= 5 / 255) > 0.9          # dark by nature
+    cloud = depth_to_points(cap.depth, cap.camera, cap.T_vehicle_sensor)
+    mon = FaultMonitor(frame_rate_hz=25.0, latency_s=0.05)
+    d, _ = bumper_decision(cloud, Vehicle(), detector_latency_s=0.05, frame_rate_hz=25.0,
+                           rng=np.random.default_rng(0), monitor=mon, images=cap,
+                           timestamp_s=0.0, now_s=0.05)
+    # the rig 3 m ahead stops it: an obstacle, not a fault
+    assert d.decision is Decision.STOP and d.reason.startswith("obstacle"), d.reason

@@ -43,7 +43,8 @@ def test_in_view_follows_the_mount():
     edge = 0.9 + 6.0 * np.tan(np.deg2rad(19.8))
     assert level.in_view(np.array([[6.0, 0.0, edge - 0.02], [6.0, 0.0, edge + 0.02]])).tolist() \
         == [True, False]
-    # a planar lidar vouches for the columns its scan plane crosses in its fan
+    # a planar lidar reaches the columns its scan plane crosses in its fan (what
+    # its CLEAR vouches for is judged on Lidar2D.scan_plane)
     from bumperlab.bumper.volume import DetectionVolume
 
     section = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0,

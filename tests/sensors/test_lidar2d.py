@@ -214,3 +214,24 @@ def test_tilted_scan_meets_the_floor():
     r0 = scan.ranges[np.argmin(np.abs(scan.angles))]
     assert r0 == pytest.approx(0.2 / np.sin(np.deg2rad(5.0)), abs=0.03)
     np.testing.assert_allclose(scan_points(scan).points[:, 2], 0.0, atol=0.01)
+
+
+def test_scan_plane_height_and_spot_over_the_floor():
+    from bumperlab.scenario import TofConfig
+    from bumperlab.sensors.tof import TofCamera
+
+    xy = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 0.75]])
+    h, half = _lidar(mount_height_m=0.5).scan_plane(xy)
+    np.testing.assert_allclose(h, 0.5)
+    # spot 10 mm + 4.36 mrad · r: 27.5 mm across at 4 m
+    r = np.hypot(xy[:, 0], xy[:, 1])
+    np.testing.assert_allclose(half, 0.5 * (0.01 + 2 * np.tan(np.deg2rad(0.125)) * r))
+    assert half[1] == pytest.approx(0.013727, abs=1e-6)
+    # tilted 1° up (tilt_deg pitches down): 4 m ahead it is 4·tan 1° = 70 mm higher
+    h, _ = _lidar(mount_height_m=0.12, tilt_deg=-1.0).scan_plane(xy)
+    np.testing.assert_allclose(h, 0.12 + xy[:, 0] * np.tan(np.deg2rad(1.0)), atol=1e-12)
+    # yaw turns the plane about z: a level plane stays at its height
+    h, _ = _lidar(mount_height_m=0.2, yaw_deg=30.0).scan_plane(xy)
+    np.testing.assert_allclose(h, 0.2)
+    # a sensor that measures a volume has no scan plane
+    assert TofCamera("tof", TofConfig(kind="tof")).scan_plane(xy) is None

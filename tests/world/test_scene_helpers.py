@@ -75,3 +75,36 @@ def test_sample_texture_reads_the_planted_texel_on_each_projection(name):
     # a footprint far larger than the image reads its 1x1 mip level: the mean, 1
     far = sample_texture(data, offsets, sizes, 0, 0.1, 0.2, 0.0, 0.0, 0.0, 1.0, scale, 50.0, 1.0)
     assert far == pytest.approx(1.0, abs=1e-5)
+
+
+
+_FORKED_POOL_SCRIPT = """
+from concurrent.futures import ProcessPoolExecutor
+from bumperlab.world.scene import map_ray_chunks, set_ray_threads
+set_ray_threads(2)
+def spans(_):
+    return map_ray_chunks(lambda sl: (int(sl.start), int(sl.stop)), 40000)
+if __name__ == "__main__":
+    for _ in range(3):     # the parent's pool exists and has worked
+        map_ray_chunks(lambda sl: sum(range(10 ** 5)), 40000)
+    with ProcessPoolExecutor(max_workers=2) as pool:     # forks, as the demo's does
+        print(list(pool.map(spans, range(2))))
+"""
+
+
+def test_processes_forked_after_the_ray_pool_exists_still_map_chunks(tmp_path):
+    """The demo's process pool forks; a child inherited the parent's ray pool
+    without its threads and waited for them forever (measured: the script
+    below hung until killed). Run in its own interpreter, with a time limit."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "forked.py"
+    script.write_text(_FORKED_POOL_SCRIPT)
+    try:
+        r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                           timeout=120)
+    except subprocess.TimeoutExpired:
+        pytest.fail("a forked worker hung on the inherited ray pool")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == str([[(0, 20000), (20000, 40000)]] * 2)

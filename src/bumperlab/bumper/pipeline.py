@@ -8,12 +8,13 @@ import numpy as np
 
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
-from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above
+from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
 from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults, coverage_faults,
-                                      image_faults, point_faults)
+                                      frame_image_faults, point_faults)
 from bumperlab.bumper.stopping import from_vehicle
 from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
+from bumperlab.rig.standards import LYING_HUMAN
 
 
 #: This many points (and more than the floor's own, and half the cloud) ...
@@ -21,6 +22,12 @@ BELOW_FLOOR_POINTS = 50
 #: ... lying more than this below the floor (metres; three times the floor
 #: removal's margin) mean the mount calibration is off.
 BELOW_FLOOR_M = 0.15
+#: A planar scanner's CLEAR vouches for the path only if its scan plane cuts
+#: the lowest test piece the standards ask a truck's bumper to detect: the
+#: lying human of EN 1525 / ISO 3691-4 / B56.5 (a Ø200 mm cylinder lying on
+#: the floor, :data:`bumperlab.rig.standards.LYING_HUMAN`), whose top is this
+#: high above the floor, metres.
+LYING_PIECE_TOP_M = LYING_HUMAN.height_m
 
 
 def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s: float,
@@ -32,7 +39,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                     floor_margin_m: float = FLOOR_MARGIN_M, prior_height_m: float = 0.0,
                     front_x_m: float = 0.0, slow_length_m: float | None = None,
                     min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
-                    in_view=None) -> tuple[BumperDecision, PointCloud]:
+                    in_view=None, scan_plane=None) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
     1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
@@ -88,6 +95,16 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         cross-section is not all in view at any distance between the stop
         zone's end and the end of the sensor's range (:func:`_coverage_faults`),
         the decision is STOP.
+    scan_plane : callable, optional
+        ``scan_plane(xy) -> (height_m, half_spot_m) or None``: for a planar
+        scanner, the height of its scan plane over vehicle-frame (x, y) and
+        half its beam spot there (:meth:`bumperlab.sensors.base.Sensor.scan_plane`);
+        None (or a callable returning None): the sensor measures a volume.
+        A planar scanner sees only what its plane cuts: its CLEAR becomes
+        SLOW unless the plane, over the whole stop zone, stays above the
+        floor margin and, with half its spot, below the top of the lying
+        test piece (:data:`LYING_PIECE_TOP_M`) (:func:`_scan_plane_reason`).
+        Its floor is the expected one (``prior_height_m``), never fitted.
 
     Notes
     -----
@@ -102,7 +119,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     where the mount says (a calibration fault): STOP. Fewer points below a
     floor are dropped as its reflections (a glossy floor mirrors the scene)
     and mismatches (measured: 714 below and 634 on the floor of the rendered
-    open hall at 5 m, out of ~10 000 trinocular points).
+    open hall at 5 m, out of ~10 000 trinocular points). A planar scanner's
+    points all lie in its scan plane, which the floor fit would take for the
+    floor when the plane is low (a lidar 0.1 m up said CLEAR with the lying
+    test piece 3 m ahead): its floor is the expected one instead.
 
     Returns
     -------
@@ -121,8 +141,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                 images=images, points=cloud)
     else:
         faults = point_faults(cloud, min_points=min_points)
-        for name, image in _named_images(images):
-            faults += image_faults(image, name=name)
+        faults += frame_image_faults(images)
         if timestamp_s is not None and now_s is not None:
             period = 1.0 / float(frame_rate_hz)
             faults += age_faults(timestamp_s, now_s, frame_period_s=period,
@@ -144,7 +163,14 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
             return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
     if floor_margin_m < 0:
         raise ValueError(f"floor_margin_m must be >= 0, got {floor_margin_m!r}")
-    plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m)
+    corners = _stop_zone_corners(volume)
+    crossing = None if scan_plane is None else scan_plane(corners)
+    planar = crossing is not None
+    if planar:
+        # a scan's points all lie in one plane: a low one is no floor
+        plane, n_floor = prior_plane(prior_height_m), 0
+    else:
+        plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m)
     # one pass of heights above the floor for the removal, the below-floor
     # test and the levelled cloud (as remove_floor and level_points give them)
     height = height_above(cloud.points, plane)
@@ -171,7 +197,67 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                   f"of the stop zone (x = {volume.stop_end_x_m:.2f} m, "
                                   f"S = {volume.stop_length_m:.2f} m): it cannot vouch for a "
                                   "clear path")
+    if decision.decision is Decision.CLEAR and planar:
+        reason = _scan_plane_reason(volume, crossing, prior_height_m)
+        if reason:
+            # SLOW, not STOP: the fused decision is STOP if any sensor says
+            # STOP, so a planar lidar beside a 3D sensor would otherwise stop
+            # the truck on every clear path
+            decision = BumperDecision(Decision.SLOW, None, 0, reason)
     return decision, obstacles
+
+
+def _stop_zone_corners(volume: DetectionVolume) -> np.ndarray:
+    """(4, 2) vehicle-frame (x, y) of the stop zone's corners, metres."""
+    half_w = 0.5 * volume.path_width_m
+    return np.array([[x, y] for x in (volume.front_x_m, volume.stop_end_x_m)
+                     for y in (volume.center_y_m - half_w, volume.center_y_m + half_w)])
+
+
+def _scan_plane_reason(volume: DetectionVolume, crossing, floor_height_m: float) -> str | None:
+    """Why a planar scanner's CLEAR cannot vouch for the stop zone; None if it can.
+
+    The standards accept a planar scanner as a truck's bumper when its plane
+    is low enough to detect the lying test piece (:data:`LYING_PIECE_TOP_M`):
+    over the whole stop zone (``front_x_m`` to its end, across the path) the
+    beam axis must stay above the floor margin (below it, what the beam hits
+    is dropped as floor, and the floor it meets hides what lies beyond), and
+    the spot's top edge (axis + half the spot) below the piece's top, so
+    that the whole spot falls on the piece. The plane's height is affine in
+    (x, y) and the spot grows linearly with the distance, a convex function
+    of (x, y): both bounds are extreme at the zone's four corners, which are
+    all that is judged.
+
+    Parameters
+    ----------
+    volume : DetectionVolume
+    crossing : ((4,) float, (4,) float)
+        ``scan_plane`` (see :func:`bumper_decision`) at
+        :func:`_stop_zone_corners`: the plane's height and half its spot
+        there, metres.
+    floor_height_m : float
+        The floor's height in the vehicle frame, metres.
+
+    Returns
+    -------
+    str or None
+    """
+    height, half_spot = (np.asarray(v, dtype=float) for v in crossing)
+    height = height - floor_height_m
+    zone = f"the stop zone (x {volume.front_x_m:.2f}..{volume.stop_end_x_m:.2f} m)"
+    if not (np.isfinite(height).all() and np.isfinite(half_spot).all()):
+        return f"its scan plane does not cross {zone} level enough to vouch for a clear path"
+    lo, hi = float(height.min()), float(height.max())
+    at = f"{lo:.2f} m" if hi - lo < 0.005 else f"{lo:.2f}–{hi:.2f} m"
+    if float((height + half_spot).max()) > LYING_PIECE_TOP_M:
+        return (f"its scan plane at {at} cannot see the lying test piece (top "
+                f"{LYING_PIECE_TOP_M:.2f} m) everywhere in {zone}, beam spot up to "
+                f"{2000.0 * float(half_spot.max()):.0f} mm: it cannot vouch for a clear path")
+    if lo <= volume.floor_margin_m:
+        return (f"its scan plane at {at} dips into the floor margin "
+                f"({volume.floor_margin_m:.2f} m) in {zone}: what it meets there is dropped "
+                "as floor, and the floor hides what lies beyond; it cannot vouch for a clear path")
+    return None
 
 
 #: Distances from the stop zone's end to the far end of the view at which
@@ -210,23 +296,3 @@ def _coverage_faults(volume: DetectionVolume, in_view, floor_height_m: float,
             return []
         faults = faults or found       # report the nearest section's
     return faults
-
-
-def _named_images(images) -> list:
-    """(name, array) pairs from None, one array, a mapping, or a capture.
-
-    Only camera images are judged: a depth sensor's IR or amplitude image is
-    dark by nature (sparse dots, 1/r² LED light), and its health shows in its
-    valid depth points instead.
-    """
-    if images is None:
-        return []
-    if isinstance(images, np.ndarray):
-        return [("image", images)]
-    if hasattr(images, "images"):          # a StereoCapture
-        images = images.images
-    elif hasattr(images, "intensity"):     # a DepthCapture: judged by its points
-        return []
-    if isinstance(images, dict):
-        return [(k, getattr(v, "image", v)) for k, v in images.items()]
-    return []

@@ -170,6 +170,24 @@ class Sensor(ABC):
         optical = (np.asarray(points, dtype=float).reshape(-1, 3) - T[:3, 3]) @ T[:3, :3]
         return camera.in_image(optical)
 
+    def scan_plane(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where a planar scanner's beams pass over vehicle-frame floor positions.
+
+        Parameters
+        ----------
+        xy : (n, 2) float
+            Vehicle-frame (x, y), metres.
+
+        Returns
+        -------
+        (height_m, half_spot_m) of (n,) float, or None
+            For a planar scanner: the height (vehicle-frame z) at which its
+            scan plane crosses the vertical line through each (x, y), and
+            half the beam spot's diameter there, metres. None for a sensor
+            that measures a volume (cameras, depth cameras), the default.
+        """
+        return None
+
     def _calibration(self, **fields) -> dict:
         """``kind``, then ``fields``, then ``T_vehicle_sensor`` (nested lists):
         the frame of a :meth:`calibration`."""

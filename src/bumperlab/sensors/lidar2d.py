@@ -252,14 +252,20 @@ class Lidar2D(Sensor):
         return float(self.config.max_range_m)
 
     def in_view(self, points: np.ndarray) -> np.ndarray:
-        """Which vehicle-frame points a planar scan vouches for, column by column.
+        """Which vehicle-frame points the scan reaches, column by column.
 
-        A planar lidar sees only its scan plane, so it judges vertical
-        columns: the points sharing an (x, y) (the columns of
+        A planar lidar measures only in its scan plane, so it is judged on
+        vertical columns: the points sharing an (x, y) (the columns of
         :meth:`~bumperlab.bumper.volume.DetectionVolume.far_section`) are in
         view together when the plane crosses the column between their lowest
-        and highest point, inside the fan (``fov_deg``) and the range.
-        Parameters and result as :meth:`bumperlab.sensors.base.Sensor.in_view`.
+        and highest point, inside the fan (``fov_deg``) and the range. This
+        tells a scan turned away from the path (backwards, tilted to the
+        floor or the ceiling, beyond its range: the bumper STOPs) from one
+        that sweeps across it; it does not mean the scan vouches for the
+        column's whole height: the plane sees what it cuts, and the bumper
+        asks :meth:`scan_plane` whether that is low enough for the lying
+        test piece. Parameters and result as
+        :meth:`bumperlab.sensors.base.Sensor.in_view`.
         """
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         T = self.T_vehicle_sensor
@@ -280,6 +286,33 @@ class Lidar2D(Sensor):
                 & (np.abs(bearing) <= 0.5 * np.deg2rad(self.config.fov_deg))
                 & (np.linalg.norm(local, axis=1) <= self.max_range_m))
         return seen[inverse]
+
+    def scan_plane(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Height of the scan plane over vehicle-frame (x, y) and half the spot there.
+
+        Parameters
+        ----------
+        xy : (n, 2) float
+            Vehicle-frame (x, y), metres.
+
+        Returns
+        -------
+        height_m : (n,) float
+            z at which the plane through the beam axes crosses the vertical
+            line through each (x, y), metres (vehicle frame); NaN or ±inf
+            where a vertical plane does not cross it once.
+        half_spot_m : (n,) float
+            Half the beam spot's diameter (:meth:`spot_diameter`) at that
+            crossing's distance from the lidar, metres: the beam's energy
+            reaches this far above and below its axis.
+        """
+        q = np.asarray(xy, dtype=float).reshape(-1, 2)
+        T = self.T_vehicle_sensor
+        normal, origin = T[:3, 2], T[:3, 3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h = (normal @ origin - q @ normal[:2]) / normal[2]
+            r = np.linalg.norm(np.column_stack([q, h]) - origin, axis=1)
+        return h, 0.5 * self.spot_diameter(r)
 
     @property
     def angular_resolution(self) -> tuple[float, float]:

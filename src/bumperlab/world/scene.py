@@ -82,6 +82,13 @@ def _pool(n: int) -> ThreadPoolExecutor:
     return ThreadPoolExecutor(max_workers=n, thread_name_prefix="bumperlab-rays")
 
 
+# A forked child (the demo's and the campaign's process pools) inherits the
+# pools without their threads and would wait for them forever: it starts
+# with none and makes its own.
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_pool.cache_clear)
+
+
 def _in_chunk(fn, sl):
     _local.busy = True
     try:
