@@ -382,3 +382,22 @@ def test_a_tof_frame_under_a_monitor_is_judged_by_its_points_not_its_amplitude()
                            timestamp_s=0.0, now_s=0.05)
     # the rig 3 m ahead stops it: an obstacle, not a fault
     assert d.decision is Decision.STOP and d.reason.startswith("obstacle"), d.reason
+
+
+def test_a_tof_whose_threshold_blanks_the_black_rig_slows_instead_of_clearing():
+    """Raised until the standards' black pieces (reflectance < 6 %) are invalid
+    beyond 3.1 m, the TOF sees none of the rig at 5 m; its missing pixels do
+    not vouch for free space, so the path is not CLEAR (it was)."""
+    from bumperlab.pipeline import STREAM_DETECT, build, capture_all, detect_sensor, stream
+    from bumperlab.scenario import parse_scenario
+
+    sc = parse_scenario({"version": 1, "name": "tof", "seed": 3,
+                         "environment": {"preset": "workshop"},
+                         "rig": {"model": "paper4", "distance_m": 5.0},
+                         "sensors": [{"kind": "tof", "amplitude_threshold": 0.002}],
+                         "ground_truth": "exact"}, source="test")
+    out = capture_all(build(sc))["tof"]
+    assert out.sensor.max_range_m == pytest.approx(3.14, abs=0.01)
+    detect_sensor(out, sc, stream(sc.seed, STREAM_DETECT, 0))
+    assert out.decision.decision is Decision.SLOW, out.decision.reason
+    assert "sensor range 3.14 m does not reach" in out.decision.reason

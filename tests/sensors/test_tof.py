@@ -13,6 +13,7 @@ from bumperlab.scenario import TofConfig
 from bumperlab.sensors import make_sensor
 from bumperlab.sensors import tof as tof_module
 from bumperlab.sensors.tof import (
+    DARKEST_TARGET_REFLECTANCE,
     SCATTER_ENERGY_SHARE,
     SCATTER_KERNELS,
     TofCamera,
@@ -354,3 +355,22 @@ def test_sample_correlation_takes_a_single_pixel_as_plain_numbers():
     assert samples.shape == (4,) and not saturated
     ideal = 1000.0 + (2.0 / np.pi) * 100.0 * np.cos(np.arange(4) * np.pi / 2)
     assert np.all(np.abs(samples - ideal) < 6 * np.sqrt(ideal))    # shot noise only
+
+
+def test_detection_range_is_where_a_6_percent_target_falls_below_the_threshold(ir, wall):
+    """With the threshold raised so that a 6 % black target's range is 3.0 m, a
+    black wall facing the camera at 2.6 m is valid in the image's centre and
+    one at 3.5 m is not (amplitude ±33 % / −27 % of the threshold); the camera
+    vouches for free space no further (``max_range_m``)."""
+    base = TofCamera(name="tof", config=TofConfig(kind="tof"))
+    assert base.detection_range_m() == pytest.approx(8.89, abs=0.01)
+    assert base.max_range_m == pytest.approx(base.unambiguous_range_m)    # 8.9 > 7.5 m
+    threshold = base.amplitude_threshold * (base.detection_range_m() / 3.0) ** 2
+    tof = TofCamera(name="tof", config=TofConfig(kind="tof", amplitude_threshold=threshold))
+    assert tof.detection_range_m() == pytest.approx(3.0) and tof.max_range_m == pytest.approx(3.0)
+    black = Material("black-6", albedo=0.04, ir_albedo=DARKEST_TARGET_REFLECTANCE)
+    centre = (slice(62, 82), slice(78, 98))
+    near = tof.measure(ir.scene(wall(2.6, material=black)), np.random.default_rng(1))
+    far = tof.measure(ir.scene(wall(3.5, material=black)), np.random.default_rng(1))
+    assert np.isfinite(near.depth[centre]).mean() > 0.95
+    assert np.isfinite(far.depth[centre]).mean() < 0.05

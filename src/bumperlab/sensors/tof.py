@@ -235,6 +235,12 @@ MEDIAN_KERNEL_PX = 3
 AMPLITUDE_THRESHOLD = 2.5e-4
 
 
+#: Reflectance of the darkest target the camera must vouch for: ANSI/ITSDF
+#: B56.5's test pieces are "black, reflectance < 6 % (if optical)"
+#: (:mod:`bumperlab.rig.standards`).
+DARKEST_TARGET_REFLECTANCE = 0.06
+
+
 def unambiguous_range(modulation_hz: float) -> float:
     """Non-ambiguity range ``L = c/(2·f_mod)``, metres (7.49 m at 20 MHz).
 
@@ -566,10 +572,46 @@ class TofCamera(DepthCamera):
         t = self.config.amplitude_threshold
         return AMPLITUDE_THRESHOLD if t is None else float(t)
 
+    def detection_range_m(self, reflectance: float = DARKEST_TARGET_REFLECTANCE) -> float:
+        """How far a dark target still returns a valid pixel.
+
+        A Lambertian target of ``reflectance`` facing the camera returns the
+        amplitude ``A = DEMODULATION_CONTRAST · ELECTRONS_PER_IRRADIANCE · ρ ·
+        LED_IRRADIANCE_1M / r²`` electrons; beyond the distance where ``A``
+        falls to the amplitude threshold its pixels are invalid, and a
+        missing pixel does not say the space in front of it is free.
+
+        Parameters
+        ----------
+        reflectance : float
+            The target's near-infrared reflectance, 0–1 (default
+            :data:`DARKEST_TARGET_REFLECTANCE`, the standards' black pieces).
+
+        Returns
+        -------
+        float
+            Metres along the optical axis (inf with a zero threshold).
+
+        Examples
+        --------
+        >>> from bumperlab.scenario import TofConfig
+        >>> round(TofCamera(name="tof", config=TofConfig(kind="tof")).detection_range_m(), 1)
+        8.9
+        """
+        a_min = self.amplitude_threshold * self._saturating_amplitude()
+        if a_min <= 0:
+            return float("inf")
+        a_1m = DEMODULATION_CONTRAST * ELECTRONS_PER_IRRADIANCE * reflectance * LED_IRRADIANCE_1M
+        return float(np.sqrt(a_1m / a_min))
+
     @property
     def max_range_m(self) -> float:
-        """The unambiguous range c/(2·f_mod), metres (beyond it, depth wraps)."""
-        return float(self.unambiguous_range_m)
+        """How far the camera vouches for free space, metres: the unambiguous
+        range c/(2·f_mod) (beyond it, depth wraps), or less when a raised
+        amplitude threshold blanks the standards' black test pieces nearer
+        (:meth:`detection_range_m`). The bumper's range rule then turns its
+        CLEAR into SLOW."""
+        return float(min(self.unambiguous_range_m, self.detection_range_m()))
 
     def calibration(self) -> dict:
         """Intrinsics, modulation and ``T_vehicle_sensor`` as plain data.
