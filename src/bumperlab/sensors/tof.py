@@ -83,7 +83,8 @@ few decimetres of the bar. The 40 x 100 mm tine E covers 2.6 rows at 4.5 m
 and survives the median. Neither a higher amplitude threshold nor more noise
 removes them without removing the black standard pieces: a threshold that
 drops D at 3 m (2e-3) drops every black item at 5 m, the lying cylinder
-included, and the bumper then said CLEAR with the rig in the path.
+included; the bumper said CLEAR with the rig in the path until such a
+camera's range became its detection range (:meth:`TofCamera.detection_range_m`).
 
 :data:`LENS_BLUR_PX` (0.5 px) has no published basis that was found: no
 SR3000 cross-talk figure was found, and the fitted SR3000 kernel list above
