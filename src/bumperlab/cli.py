@@ -26,6 +26,16 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 ScenarioArg = typer.Argument(..., help="Scenario file (YAML, CONTRACT version 1).",
                              show_default=False, metavar="SCENARIO.yaml")
 OutOpt = typer.Option(..., "--out", help="Output folder (written atomically).", metavar="DIR")
+# A command's ``scenario`` (Path) is the scenario file, its ``out`` (Path) the
+# --out folder, staged and replaced whole on success.
+
+
+def _write(step, scenario: Path, out: Path):
+    """Check that ``out`` can be written, then run ``step(scenario, out)``."""
+    from bumperlab import pipeline
+
+    _guard(pipeline.check_out_dir, out)
+    return _guard(step, scenario, out)
 
 
 class _Terminated(BaseException):
@@ -68,17 +78,11 @@ def _guard(fn, *args, **kwargs):
 def render(scenario: Path = ScenarioArg, out: Path = OutOpt):
     """Render what each sensor captures, before any processing.\f
 
-    Parameters
-    ----------
-    scenario : Path
-        The scenario file (``SCENARIO.yaml``).
-    out : Path
-        The ``--out`` folder, replaced whole on success.
+    ``scenario`` and ``out`` as :data:`ScenarioArg` and :data:`OutOpt`.
     """
     from bumperlab import pipeline
 
-    _guard(pipeline.check_out_dir, out)
-    _guard(pipeline.render, scenario, out)
+    _write(pipeline.render, scenario, out)
     typer.echo(f"rendered {scenario} → {out}/", err=True)
 
 
@@ -86,17 +90,11 @@ def render(scenario: Path = ScenarioArg, out: Path = OutOpt):
 def detect(scenario: Path = ScenarioArg, out: Path = OutOpt):
     """Render, then detect obstacle points (floor removed) and disparity maps.\f
 
-    Parameters
-    ----------
-    scenario : Path
-        The scenario file (``SCENARIO.yaml``).
-    out : Path
-        The ``--out`` folder, replaced whole on success.
+    ``scenario`` and ``out`` as :data:`ScenarioArg` and :data:`OutOpt`.
     """
     from bumperlab import pipeline
 
-    _guard(pipeline.check_out_dir, out)
-    _guard(pipeline.detect, scenario, out)
+    _write(pipeline.detect, scenario, out)
     typer.echo(f"detected {scenario} → {out}/", err=True)
 
 
@@ -104,19 +102,13 @@ def detect(scenario: Path = ScenarioArg, out: Path = OutOpt):
 def run(scenario: Path = ScenarioArg, out: Path = OutOpt):
     """Evaluate every sensor against the ground truth; writes results.json.\f
 
-    Parameters
-    ----------
-    scenario : Path
-        The scenario file (``SCENARIO.yaml``).
-    out : Path
-        The ``--out`` folder, replaced whole on success.
+    ``scenario`` and ``out`` as :data:`ScenarioArg` and :data:`OutOpt`.
 
     Prints a TPR / FPR table per sensor and the bumper's decision (stderr).
     """
     from bumperlab import pipeline
 
-    _guard(pipeline.check_out_dir, out)
-    results = _guard(pipeline.run, scenario, out)
+    results = _write(pipeline.run, scenario, out)
     _print_results(results)
     b = results["bumper"]
     typer.echo(f"{scenario}: bumper {b['decision'].upper()}"

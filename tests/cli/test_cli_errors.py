@@ -135,10 +135,11 @@ def _one_line(r):
     return lines[0]
 
 
-@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
 @pytest.mark.parametrize("command", ["render", "detect", "run", "demo"])
 def test_out_in_a_folder_that_takes_no_folders_is_bad_input(tmp_path, command):
-    # /proc takes no new folder, for root either (whom permission bits do not stop)
+    # /proc takes no new folder, for root either (whom permission bits do not
+    # stop); bumperlab runs on Linux, where /proc is always there
+    assert Path("/proc/self").is_dir()
     p = tmp_path / "ok.yaml"
     p.write_text("version: 1\nname: ok\nsensors: [{kind: tof}]\n")
     for out in ("/proc/x", "/proc/bumperlab-a/b"):

@@ -167,10 +167,8 @@ def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
 
     Parameters
     ----------
-    points : (n, 3) float
-        World frame, metres.
-    cell_m : float
-        Cell edge, metres.
+    points, cell_m
+        As :func:`cell_index`.
 
     Returns
     -------
@@ -471,8 +469,8 @@ class OccupancyGrid(SpatialModel):
 
         Parameters
         ----------
-        points : (n, 3) float
-            Query points, world frame, metres.
+        points
+            As :meth:`count`.
         n_max : (n,) float
             The maximum possible number of points to judge each query's cell
             by (instead of the cell's own :attr:`n_max`).
@@ -493,8 +491,8 @@ class OccupancyGrid(SpatialModel):
 
         Parameters
         ----------
-        points : (n, 3) float
-            Query points, world frame, metres.
+        points
+            As :meth:`count`.
 
         Returns
         -------

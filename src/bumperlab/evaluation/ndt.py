@@ -170,16 +170,7 @@ class NDTMap(SpatialModel):
         return best
 
     def occupied(self, points: np.ndarray) -> np.ndarray:
-        """Whether each point lies inside some nearby cell's Gaussian.
-
-        Parameters
-        ----------
-        points : (n, 3) float
-            World frame, metres.
-
-        Returns
-        -------
-        (n,) bool
-            :meth:`likelihood` at least :attr:`threshold`.
-        """
+        """Whether each point lies inside some nearby cell's Gaussian:
+        :meth:`likelihood` at least :attr:`threshold` (parameters and result
+        as :meth:`SpatialModel.occupied <bumperlab.evaluation.base.SpatialModel.occupied>`)."""
         return self.likelihood(points) >= self.threshold

@@ -225,18 +225,8 @@ class Box:
         return trimesh.creation.box(extents=self.size, transform=np.asarray(self.pose, float))
 
     def distance(self, points: np.ndarray) -> np.ndarray:
-        """Unsigned distance of points to the box's surface.
-
-        Parameters
-        ----------
-        points : (n, 3) float
-            World frame, metres.
-
-        Returns
-        -------
-        (n,) float
-            Metres; inside the box, the distance to the nearest face.
-        """
+        """Unsigned distance of points to the box's surface (inside the box, to
+        the nearest face); parameters and result as :meth:`Cylinder.distance`."""
         T = np.asarray(self.pose, float)
         local = (np.asarray(points, float) - T[:3, 3]) @ T[:3, :3]
         q = np.abs(local) - np.asarray(self.size, float) / 2.0
@@ -362,17 +352,7 @@ class Tube:
 
         The solid is the union of the segments' capsules, except that the two
         free ends are flat discs perpendicular to the end segments (as in
-        :meth:`to_mesh`).
-
-        Parameters
-        ----------
-        points : (n, 3) float
-            World frame, metres.
-
-        Returns
-        -------
-        (n,) float
-            Metres.
+        :meth:`to_mesh`). Parameters and result as :meth:`Cylinder.distance`.
         """
         P = np.asarray(self.path, float)
         X = np.asarray(points, float).reshape(-1, 3)

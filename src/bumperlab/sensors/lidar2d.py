@@ -290,21 +290,11 @@ class Lidar2D(Sensor):
     def scan_plane(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Height of the scan plane over vehicle-frame (x, y) and half the spot there.
 
-        Parameters
-        ----------
-        xy : (n, 2) float
-            Vehicle-frame (x, y), metres.
-
-        Returns
-        -------
-        height_m : (n,) float
-            z at which the plane through the beam axes crosses the vertical
-            line through each (x, y), metres (vehicle frame); NaN or ±inf
-            where a vertical plane does not cross it once.
-        half_spot_m : (n,) float
-            Half the beam spot's diameter (:meth:`spot_diameter`) at that
-            crossing's distance from the lidar, metres: the beam's energy
-            reaches this far above and below its axis.
+        Parameters and result as :meth:`bumperlab.sensors.base.Sensor.scan_plane`:
+        the plane through the beam axes (NaN or ±inf where a vertical line
+        does not cross it once) and half of :meth:`spot_diameter` at the
+        crossing's distance, the beam's energy reaching that far above and
+        below its axis.
         """
         q = np.asarray(xy, dtype=float).reshape(-1, 2)
         T = self.T_vehicle_sensor

@@ -116,19 +116,7 @@ def row_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
 def column_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
     """Keep the most frequent disparity of every column (``FILTERED`` on the rest).
 
-    Parameters
-    ----------
-    dm : DisparityMap
-        One pair's map.
-    tolerance : float
-        Pixels kept either side of the mode bin's integer disparity
-        (:func:`mode_mask`).
-
-    Returns
-    -------
-    DisparityMap
-        A new map: the dropped pixels nan with ``FILTERED`` added; range and
-        calibration kept (no ``candidates``).
+    Parameters and result as :func:`row_filter`, along columns.
     """
     return _apply(dm, mode_mask(dm.disparity, along="column", tolerance=tolerance))
 
@@ -136,19 +124,7 @@ def column_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
 def rowcol_filter(dm: DisparityMap, *, tolerance: float = 1.0) -> DisparityMap:
     """Keep what the row filter *or* the column filter keeps (``dense-rowcol``).
 
-    Parameters
-    ----------
-    dm : DisparityMap
-        One pair's map.
-    tolerance : float
-        Pixels kept either side of the mode bin's integer disparity
-        (:func:`mode_mask`).
-
-    Returns
-    -------
-    DisparityMap
-        A new map: the dropped pixels nan with ``FILTERED`` added; range and
-        calibration kept (no ``candidates``).
+    Parameters and result as :func:`row_filter`.
     """
     keep = (mode_mask(dm.disparity, along="row", tolerance=tolerance)
             | mode_mask(dm.disparity, along="column", tolerance=tolerance))
