@@ -32,9 +32,9 @@ OutOpt = typer.Option(..., "--out", help="Output folder (written atomically).", 
 
 def _write(step, scenario: Path, out: Path):
     """Check that ``out`` can be written, then run ``step(scenario, out)``."""
-    from bumperlab import pipeline
+    from bumperlab.io.outdir import check_out_dir
 
-    _guard(pipeline.check_out_dir, out)
+    _guard(check_out_dir, out)
     return _guard(step, scenario, out)
 
 
@@ -148,10 +148,10 @@ def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="Output folder
     quick : bool
         ``--quick``: one scene per distance.
     """
-    from bumperlab import pipeline
     from bumperlab.campaign.demo import run_demo
+    from bumperlab.io.outdir import check_out_dir
 
-    _guard(pipeline.check_out_dir, out)
+    _guard(check_out_dir, out)
     _guard(run_demo, out, quick=quick)
 
 

@@ -18,6 +18,8 @@ import yaml
 from bumperlab.errors import InputError
 from bumperlab.geometry import PointCloud
 from bumperlab.io.atomic import json_dumps, staged_output, write_text_atomic
+# the --out check lives where the folder is replaced; the CLI calls it early too
+from bumperlab.io.outdir import check_out_dir  # noqa: F401  (pipeline.check_out_dir)
 from bumperlab.io.images import depth_to_mm16, disparity_to_u16, unit_to_u8, write_png
 from bumperlab.io.pointcloud import write_ply
 from bumperlab.scenario import Scenario, load_scenario, resolved_dict
@@ -310,7 +312,7 @@ def _about(scenario_path):
 def render(scenario_path: str | Path, out_dir: str | Path) -> Path:
     """``bumperlab render``: what every sensor captured, before any processing."""
     scenario = load_scenario(scenario_path)
-    with _about(scenario_path), _progress() as progress, staged_output(out_dir) as stage:
+    with staged_output(out_dir) as stage, _about(scenario_path), _progress() as progress:
         sim = build(scenario)
         outputs = capture_all(sim, progress)
         write_captures(stage, sim, outputs)
@@ -334,7 +336,7 @@ def simulate_and_detect(scenario: Scenario, progress=None):
 def detect(scenario_path: str | Path, out_dir: str | Path) -> Path:
     """``bumperlab detect``: render, then obstacle points and disparity maps."""
     scenario = load_scenario(scenario_path)
-    with _about(scenario_path), _progress() as progress, staged_output(out_dir) as stage:
+    with staged_output(out_dir) as stage, _about(scenario_path), _progress() as progress:
         sim, outputs = simulate_and_detect(scenario, progress)
         write_captures(stage, sim, outputs)
         write_detections(stage, outputs)
@@ -419,70 +421,9 @@ def make_ground_truth(scenario: Scenario, sim: SimulatedScene, outputs: dict):
 def run(scenario_path: str | Path, out_dir: str | Path) -> dict:
     """``bumperlab run``: evaluate every sensor; writes ``results.json``."""
     scenario = load_scenario(scenario_path)
-    with _about(scenario_path), _progress() as progress, staged_output(out_dir) as stage:
+    with staged_output(out_dir) as stage, _about(scenario_path), _progress() as progress:
         results, _sim, _outputs = evaluate(scenario, progress)
         write_text_atomic(stage / "results.json", json_dumps(results))
         write_text_atomic(stage / "scenario.resolved.yaml",
                           yaml.safe_dump(resolved_dict(scenario), sort_keys=False))
     return results
-
-
-def check_out_dir(out_dir: str | Path) -> None:
-    """Refuse an ``--out`` that bumperlab may not replace or create.
-
-    Refused, before any work: a file; a folder that holds files bumperlab did
-    not write (see :func:`staged_output`); the root folder (the output is
-    staged beside ``--out``, and the root has no parent); a path under a file;
-    a path whose nearest existing folder does not take a new folder, for want
-    of permission, on a read-only file system, or on one such as ``/proc``
-    that takes none (found by making, then removing, an empty folder there,
-    as the permission bits do not tell for root or a read-only mount).
-
-    Parameters
-    ----------
-    out_dir : str or Path
-        The command's ``--out``.
-
-    Raises
-    ------
-    InputError
-        ``"<out_dir>: --out ..."``: one line that names the path and why.
-    """
-    import os
-    import tempfile
-
-    from bumperlab.io.atomic import OUTPUT_MARKER
-
-    p = Path(out_dir)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"{p}: --out exists and is not a folder")
-    # the output is staged beside --out, in the nearest folder that exists
-    # (the folders between are created)
-    parent = next((a for a in Path(os.path.abspath(p)).parents if a.exists()), None)
-    if parent is None:
-        raise InputError(f"{p}: --out cannot be the root folder; give a folder inside it")
-    if not parent.is_dir():
-        raise InputError(f"{p}: --out lies under {parent}, which is a file, not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{p}: --out cannot be written: no permission to write in {parent}")
-    try:
-        os.rmdir(tempfile.mkdtemp(prefix=".bumperlab-probe.", dir=parent))
-    except OSError as exc:
-        raise InputError(f"{p}: --out cannot be written: {_not_writable_reason(parent, exc)}") \
-            from None
-    if p.is_dir() and any(p.iterdir()) and not (p / OUTPUT_MARKER).exists():
-        raise InputError(f"{p}: --out holds files bumperlab did not write; give a new or "
-                         "empty folder (an earlier bumperlab output is replaced whole)")
-
-
-def _not_writable_reason(folder: Path, exc: OSError) -> str:
-    """Why no folder can be made in ``folder``, in words (for :func:`check_out_dir`)."""
-    import errno
-
-    if exc.errno in (errno.EACCES, errno.EPERM):
-        return f"permission denied in {folder}"
-    if exc.errno == errno.EROFS:
-        return f"{folder} is on a read-only file system"
-    if exc.errno == errno.ENOSPC:
-        return f"no space left in {folder}"
-    return f"{folder} is not writable ({exc.strerror or exc})"

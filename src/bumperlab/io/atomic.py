@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from bumperlab.errors import InputError
+from bumperlab.io import outdir
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
@@ -97,8 +98,9 @@ def json_dumps(obj) -> str:
     return json.dumps(obj, indent=2, allow_nan=False) + "\n"
 
 
-#: Marks a folder as a bumperlab output, which a later command may replace.
-OUTPUT_MARKER = ".bumperlab-output"
+#: Marks a folder as a bumperlab output and lists what it holds (:mod:`bumperlab.io.outdir`).
+OUTPUT_MARKER = outdir.OUTPUT_MARKER
+check_out_dir = outdir.check_out_dir
 
 
 #: Stage folders of this process not yet removed or moved into place.
@@ -122,12 +124,15 @@ def discard_stages() -> None:
 def staged_output(out_dir: str | Path):
     """Yield a temporary folder; on success it replaces ``out_dir`` whole.
 
-    The stage is a sibling of ``out_dir`` (same file system), so the swap is
-    two renames: an earlier output (recognised by :data:`OUTPUT_MARKER`) is
-    moved aside, the stage moved into place, the old one deleted. On any
-    exception the stage is removed and ``out_dir`` is left as it was (not
-    created when it did not exist, nor the folders above it that this made). Callers refuse a foreign non-empty
-    ``out_dir`` before any work (:func:`bumperlab.pipeline.check_out_dir`).
+    ``out_dir`` is checked first (:func:`bumperlab.io.outdir.check_out_dir`):
+    a folder holding anything bumperlab did not write is refused, never
+    deleted. The stage is a sibling of ``out_dir`` (same file system), named
+    after this process; on success its marker lists what it holds and it
+    takes ``out_dir``'s place in one atomic exchange (two renames where the
+    system has none; a crash between them is undone by the next command), and
+    the earlier output is deleted. On any exception the stage is removed and
+    ``out_dir`` is left as it was (not created when it did not exist, nor the
+    folders above it that this made).
 
     Parameters
     ----------
@@ -142,17 +147,20 @@ def staged_output(out_dir: str | Path):
     Raises
     ------
     InputError
-        No folder can be made beside ``out_dir`` (no permission, a read-only
-        file system, ``/proc``): ``"<out_dir>: --out cannot be written: ..."``.
+        ``"<out_dir>: --out ..."``: ``out_dir`` may not be replaced (it holds
+        a user's files, is a file, ...) or no folder can be made beside it.
+        Raised before the work when the folder is foreign; raised instead of
+        the swap when foreign files appeared in it meanwhile.
     """
-    out_dir = Path(out_dir).resolve()
+    shown = out_dir
+    out_dir = check_out_dir(out_dir)
     # folders between the nearest existing one and --out are made, and
     # removed again (when still empty) if the command fails
     made = [a for a in (out_dir.parent, *out_dir.parent.parents) if not a.exists()][::-1]
     # the name is chosen and registered before the folder exists, so that an
     # interrupt that lands while it is made, or between the generator and the
     # caller's `with`, still finds it (:func:`discard_stages`)
-    stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
+    stage = outdir.stage_name(out_dir, "partial", secrets.token_hex(4))
     _STAGES.add(stage)
     try:
         try:
@@ -163,7 +171,7 @@ def staged_output(out_dir: str | Path):
                     break
                 except FileExistsError:
                     _STAGES.discard(stage)
-                    stage = out_dir.parent / f".{out_dir.name}.{secrets.token_hex(4)}.partial"
+                    stage = outdir.stage_name(out_dir, "partial", secrets.token_hex(4))
                     _STAGES.add(stage)
         except OSError as exc:
             # the caller's --out: one line, as for any bad input
@@ -171,8 +179,10 @@ def staged_output(out_dir: str | Path):
             raise InputError(f"{out_dir}: --out cannot be written: cannot make a folder in "
                              f"{Path(where).parent} ({exc.strerror or exc})") from None
         yield stage
-        (stage / OUTPUT_MARKER).write_text("written by bumperlab; replaced whole by the next run\n")
+        outdir.write_marker(stage)
         os.chmod(stage, 0o777 & ~_umask())
+        # files a user put into --out while the command ran are theirs too
+        outdir.refuse_foreign(out_dir, str(shown))
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         _STAGES.discard(stage)
@@ -183,11 +193,15 @@ def staged_output(out_dir: str | Path):
                 break
         raise
     _STAGES.discard(stage)    # from here on the stage becomes the output
-    old = None
-    if out_dir.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".old",
-                                    dir=out_dir.parent))
+    if not out_dir.exists():
+        os.replace(stage, out_dir)
+    elif outdir.exchange(stage, out_dir):
+        shutil.rmtree(stage, ignore_errors=True)    # now the earlier output
+    else:
+        # two renames; a crash between them leaves the earlier output in
+        # `old`, which the next command puts back (bumperlab.io.outdir.recover)
+        old = outdir.stage_name(out_dir, "old", secrets.token_hex(4))
+        old.mkdir(mode=0o700)
         os.replace(out_dir, old / "previous")
-    os.replace(stage, out_dir)
-    if old is not None:
+        os.replace(stage, out_dir)
         shutil.rmtree(old, ignore_errors=True)
