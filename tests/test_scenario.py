@@ -152,9 +152,10 @@ def test_rig_none_is_allowed():
 
 def test_strict_types_still_take_what_yaml_writes(tmp_path):
     # an integer for a number, a list for a tuple, 1e6 as a number (YAML 1.2),
-    # yes/no as booleans, merge keys overriding what they merge
+    # true/false as booleans (yes/no are text in YAML 1.2: test_yaml12.py),
+    # merge keys overriding what they merge
     p = _write(tmp_path, "version: 1\nname: t\nseed: 7\nrig: {distance_m: 4}\n"
-                         "environment: {daylight: yes}\n"
+                         "environment: {daylight: True}\n"
                          "sensors:\n  - &tof {kind: tof, resolution: [64, 48], modulation_hz: 30e6}\n"
                          "  - {<<: *tof, name: tof2, subrays: 4}\n")
     sc = load_scenario(p)

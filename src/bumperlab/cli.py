@@ -18,6 +18,7 @@ import typer
 
 from bumperlab.errors import InputError
 from bumperlab.io.atomic import discard_stages
+from bumperlab.text import printable
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Virtual bumpers that see thin structures, and a uniform test of any "
@@ -56,14 +57,14 @@ def _guard(fn, *args, **kwargs):
     try:
         return fn(*args, **kwargs)
     except InputError as exc:
-        typer.echo(f"bumperlab: error: {exc}", err=True)
+        typer.echo(f"bumperlab: error: {printable(str(exc))}", err=True)
         raise typer.Exit(2) from None
     except KeyboardInterrupt:
         discard_stages()
         typer.echo("bumperlab: interrupted; nothing written", err=True)
         raise typer.Exit(130) from None
     except Exception as exc:  # an internal fault: say so, one line, exit 1
-        typer.echo(f"bumperlab: internal error: {type(exc).__name__}: {exc} "
+        typer.echo(f"bumperlab: internal error: {type(exc).__name__}: {printable(str(exc))} "
                    "(please report; set BUMPERLAB_DEBUG=1 for a traceback)", err=True)
         import os
 
@@ -83,7 +84,7 @@ def render(scenario: Path = ScenarioArg, out: Path = OutOpt):
     from bumperlab import pipeline
 
     _write(pipeline.render, scenario, out)
-    typer.echo(f"rendered {scenario} → {out}/", err=True)
+    typer.echo(f"rendered {printable(str(scenario))} → {printable(str(out))}/", err=True)
 
 
 @app.command()
@@ -95,7 +96,7 @@ def detect(scenario: Path = ScenarioArg, out: Path = OutOpt):
     from bumperlab import pipeline
 
     _write(pipeline.detect, scenario, out)
-    typer.echo(f"detected {scenario} → {out}/", err=True)
+    typer.echo(f"detected {printable(str(scenario))} → {printable(str(out))}/", err=True)
 
 
 @app.command()
@@ -109,19 +110,24 @@ def run(scenario: Path = ScenarioArg, out: Path = OutOpt):
     from bumperlab import pipeline
 
     results = _write(pipeline.run, scenario, out)
-    _print_results(results)
+    _guard(_print_results, results)
     b = results["bumper"]
-    typer.echo(f"{scenario}: bumper {b['decision'].upper()}"
-               f"; results in {out}/results.json", err=True)
+    typer.echo(f"{printable(str(scenario))}: bumper {b['decision'].upper()}"
+               f"; results in {printable(str(out))}/results.json", err=True)
 
 
 def _print_results(results: dict) -> None:
-    """Per sensor: points, decision and TPR/FPR per item (from results.json)."""
+    """Per sensor: points, decision and TPR/FPR per item (from results.json).
+
+    The scenario's name is the user's text: printed as text (no rich markup,
+    control characters escaped), as every user string the CLI prints.
+    """
     from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
 
     items = sorted({o for s in results["sensors"].values() for o in s["objects"]})
-    t = Table(title=f"{results['scenario']['name']}: TPR / FPR per item")
+    t = Table(title=Text(f"{printable(results['scenario']['name'])}: TPR / FPR per item"))
     for col in ("sensor", "points", "bumper", *items):
         t.add_column(col, justify="left" if col in ("sensor", "bumper") else "right")
 
@@ -130,7 +136,8 @@ def _print_results(results: dict) -> None:
         return f"{f(row['tpr'])}/{f(row['fpr'])}"
 
     for name, s in results["sensors"].items():
-        t.add_row(f"{name} ({s['kind']})", str(s["points"]), s["bumper"]["decision"].upper(),
+        t.add_row(Text(f"{printable(name)} ({s['kind']})"), str(s["points"]),
+                  s["bumper"]["decision"].upper(),
                   *[cell(s["objects"][o]) if o in s["objects"] else "" for o in items])
     Console(stderr=True, width=200).print(t)
 
@@ -330,7 +337,7 @@ def main(argv: list[str] | None = None):  # console-script entry point
             typer.echo(exc.format_message())
         raise SystemExit(2) from None
     except E.UsageError as exc:
-        typer.echo(usage_error_line(exc, args), err=True)
+        typer.echo(printable(usage_error_line(exc, args)), err=True)
         raise SystemExit(2) from None
     except E.ClickException as exc:  # pragma: no cover - no command raises another kind
         typer.echo(f"bumperlab: error: {' '.join(exc.format_message().split())}", err=True)

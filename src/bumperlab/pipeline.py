@@ -7,6 +7,7 @@ output folder in one atomic step (:func:`bumperlab.io.atomic.staged_output`).
 
 from __future__ import annotations
 
+import hashlib
 import time
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
@@ -28,14 +29,21 @@ from bumperlab.sensors.base import DepthCapture, ScanCapture, StereoCapture
 
 RESULTS_SCHEMA = "bumperlab.results/1"
 
-# Independent random streams of one scenario seed, keyed by purpose: adding a
-# sensor or a stage never changes another's numbers.
+# Independent random streams of one scenario seed, keyed by purpose and, per
+# sensor, by the sensor's name (:func:`sensor_key`): adding, removing or
+# reordering sensors, or a stage, never changes another's numbers.
 STREAM_SENSOR, STREAM_DETECT, STREAM_EVALUATE, STREAM_GROUND_TRUTH = range(4)
 
 
 def stream(seed: int, *key: int) -> np.random.Generator:
     """The Generator of one purpose (``key``) derived from a scenario's seed."""
     return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=key))
+
+
+def sensor_key(name: str) -> int:
+    """A sensor's part of its streams' key: the first 8 bytes of the SHA-256 of
+    its name (stable across runs and machines, unlike the salted ``hash()``)."""
+    return int.from_bytes(hashlib.sha256(name.encode("utf-8")).digest()[:8], "little")
 
 
 @dataclass
@@ -102,9 +110,11 @@ def build(scenario: Scenario) -> SimulatedScene:
 
 
 def _sensor_rngs(sim: SimulatedScene) -> dict:
-    """One independent Generator per sensor, all from the scenario's seed, so
-    adding a sensor does not change the others' noise."""
-    return {name: stream(sim.scenario.seed, STREAM_SENSOR, i) for i, name in enumerate(sim.sensors)}
+    """One independent Generator per sensor, all from the scenario's seed and
+    keyed by the sensor's name, so adding a sensor (before or after) does not
+    change the others' noise."""
+    return {name: stream(sim.scenario.seed, STREAM_SENSOR, sensor_key(name))
+            for name in sim.sensors}
 
 
 def capture_all(sim: SimulatedScene, progress=None) -> dict:
@@ -325,9 +335,9 @@ def simulate_and_detect(scenario: Scenario, progress=None):
     """Build, capture and detect; returns (sim, outputs)."""
     sim = build(scenario)
     outputs = capture_all(sim, progress)
-    for i, (name, out) in enumerate(outputs.items()):
+    for name, out in outputs.items():
         task = progress.add_task(f"detecting {name}", total=None) if progress else None
-        detect_sensor(out, scenario, stream(scenario.seed, STREAM_DETECT, i))
+        detect_sensor(out, scenario, stream(scenario.seed, STREAM_DETECT, sensor_key(name)))
         if progress:
             progress.remove_task(task)
     return sim, outputs
@@ -363,14 +373,14 @@ def evaluate(scenario: Scenario, progress=None) -> tuple[dict, SimulatedScene, d
     if sim.rig is not None:
         truth = make_ground_truth(scenario, sim, outputs)
     sensors = {}
-    for i, (name, out) in enumerate(outputs.items()):
+    for name, out in outputs.items():
         t0 = time.perf_counter()
         entry = {"kind": out.sensor.kind, "points": int(len(out.cloud)), "objects": {}}
         if truth is not None:
             ev = evaluate_sensor(out.evaluated_cloud, truth,
                                  angular_resolution=out.sensor.angular_resolution,
                                  settings=scenario.evaluation,
-                                 rng=stream(scenario.seed, STREAM_EVALUATE, i))
+                                 rng=stream(scenario.seed, STREAM_EVALUATE, sensor_key(name)))
             entry["objects"] = ev.to_dict()
             out.evaluation = ev
         out.timing_ms["evaluate"] = (time.perf_counter() - t0) * 1e3

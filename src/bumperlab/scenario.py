@@ -20,7 +20,6 @@ and ranges whose minimum is not below their maximum.
 
 from __future__ import annotations
 
-import re
 from math import prod, radians
 from pathlib import Path
 from typing import Annotated, ClassVar, Literal, Union
@@ -29,8 +28,11 @@ import yaml
 from pydantic import (AfterValidator, AliasChoices, BaseModel, BeforeValidator, ConfigDict,
                       Field, ValidationError, field_validator, model_validator)
 
-from bumperlab.errors import ScenarioError
+from bumperlab import yaml12
+from bumperlab.errors import InputError, ScenarioError
 from bumperlab.geometry import grid_side
+from bumperlab.text import shorten
+from bumperlab.yaml12 import Yaml12Loader, read_text_file
 
 PRESETS = ("corridor", "workshop", "basement", "open-hall")
 WALL_TEXTURES = ("brick", "gravel", "grass", "concrete", "plain", "none")
@@ -84,6 +86,16 @@ def _square(value: int) -> int:
 
 PositiveFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
+
+
+def _upto(hi: float, *, zero: bool = False):
+    """The type of a number key in (0, hi], or [0, hi] with ``zero``.
+
+    Every number key has an upper bound that a truck's sensor or a truck
+    could have, so that no quantity derived from it (a stopping distance, a
+    frame period, a ray count) overflows or exhausts memory.
+    """
+    return Annotated[float, Field(ge=0, le=hi) if zero else Field(gt=0, le=hi)]
 #: A distance between two cameras (or a camera and a projector) on the truck.
 Baseline = Annotated[float, Field(gt=0, le=MAX_MOUNT_OFFSET_M)]
 MountOffset = Annotated[float, Field(ge=-MAX_MOUNT_OFFSET_M, le=MAX_MOUNT_OFFSET_M)]
@@ -162,7 +174,7 @@ class _SensorBase(_Strict):
     mount_y_m: MountOffset = 0.0
     tilt_deg: Annotated[float, Field(ge=-60, le=60)] | None = None
     yaw_deg: Annotated[float, Field(ge=-180, le=180)] = 0.0
-    frame_rate_hz: Annotated[float, Field(gt=0, le=1000)] | None = None
+    frame_rate_hz: Annotated[float, Field(ge=0.1, le=1000)] | None = None
     # exposure-to-decision latency of the sensor and its detector, seconds
     latency_s: Annotated[float, Field(ge=0, le=5)] | None = None
 
@@ -198,19 +210,19 @@ class _StereoOptions(_Strict):
     method: Literal["sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc",
                     "poi-ssd-vnc"] = "sparse-edge"
     resolution: _resolution(32) = (640, 480)
-    focal_px: PositiveFloat = 500.0
+    focal_px: _upto(20_000) = 500.0
     baseline_m: Baseline = 0.2
     rays_per_pixel: Annotated[SquareCount, Field(ge=1, le=64)] = 4
-    exposure: PositiveFloat = 1.0
-    gamma: PositiveFloat = 2.2
-    noise_a: NonNegFloat = 0.4       # Poisson part of σ² = a·y + b (y in DN)
-    noise_b: NonNegFloat = 1.0       # read-noise variance, DN²
+    exposure: _upto(1000) = 1.0
+    gamma: _upto(10) = 2.2
+    noise_a: _upto(1000, zero=True) = 0.4       # Poisson part of σ² = a·y + b (y in DN)
+    noise_b: _upto(1e6, zero=True) = 1.0       # read-noise variance, DN²
     vignetting: bool = True
     num_disparities: Annotated[int, Field(ge=16, le=512)] | None = None
     block_size: Annotated[int, Field(ge=1, le=31), AfterValidator(_odd)] | None = None
-    uniqueness_ratio: NonNegFloat | None = None
-    min_distance_m: PositiveFloat = 1.0
-    max_distance_m: PositiveFloat = 10.0
+    uniqueness_ratio: _upto(100, zero=True) | None = None
+    min_distance_m: _upto(100) = 1.0
+    max_distance_m: _upto(100) = 10.0
 
     RAY_KEYS: ClassVar[tuple[str, ...]] = ("resolution", "rays_per_pixel")
 
@@ -294,11 +306,11 @@ class KinectConfig(_SensorBase):
 
     kind: Literal["kinect"]
     resolution: _resolution(32) = (640, 480)
-    focal_px: PositiveFloat = 580.0
+    focal_px: _upto(20_000) = 580.0
     baseline_m: Baseline = 0.075
     near_mode: bool = False
-    min_range_m: PositiveFloat | None = None
-    max_range_m: PositiveFloat | None = None
+    min_range_m: _upto(100) | None = None
+    max_range_m: _upto(100) | None = None
     window: Annotated[int, Field(ge=3, le=31), AfterValidator(_odd)] = 9
     subpixel: Annotated[int, Field(ge=1, le=64)] = 8
     # seed of the device's fixed dot pattern (bumperlab.sensors.kinect)
@@ -349,9 +361,9 @@ class TofConfig(_SensorBase):
     kind: Literal["tof"]
     resolution: _resolution(16) = (176, 144)
     hfov_deg: Annotated[float, Field(gt=1, lt=179)] = 47.5
-    modulation_hz: PositiveFloat = 20e6
+    modulation_hz: _upto(1e9) = 20e6
     subrays: Annotated[SquareCount, Field(ge=1, le=256)] = 16
-    amplitude_threshold: NonNegFloat | None = None
+    amplitude_threshold: _upto(1, zero=True) | None = None
 
     RAY_KEYS: ClassVar[tuple[str, ...]] = ("resolution", "subrays")
 
@@ -386,15 +398,15 @@ class Lidar2dConfig(_SensorBase):
     # evaluation samples the rig on a lattice at this step in both directions
     # (~5e5 beams over the rig at 3 m at 0.05°, 1e9 and gigabytes at 0.001°)
     resolution_deg: Annotated[float, Field(ge=0.05, le=5)] = 0.5
-    max_range_m: PositiveFloat = 8.0
-    range_resolution_m: PositiveFloat = 0.001
-    beam_divergence_deg: NonNegFloat | None = None
+    max_range_m: _upto(500) = 8.0
+    range_resolution_m: _upto(1) = 0.001
+    beam_divergence_deg: _upto(10, zero=True) | None = None
     subrays: Annotated[int, Field(ge=1, le=64)] = 9
     # LMS200 model (bumperlab.sensors.lidar2d documents each value)
-    exit_diameter_m: NonNegFloat = 0.01          # beam diameter at the front screen
-    range_sigma_m: NonNegFloat = 0.005           # statistical range error, 1 σ
-    pulse_length_m: PositiveFloat = 0.3          # returns closer than this merge
-    detection_threshold: PositiveFloat = 2.5e-4  # least echo energy detected
+    exit_diameter_m: _upto(1, zero=True) = 0.01          # beam diameter at the front screen
+    range_sigma_m: _upto(1, zero=True) = 0.005           # statistical range error, 1 σ
+    pulse_length_m: _upto(10) = 0.3          # returns closer than this merge
+    detection_threshold: _upto(1) = 2.5e-4  # least echo energy detected
 
     RAY_KEYS: ClassVar[tuple[str, ...]] = ("fov_deg / resolution_deg", "subrays")  # see below
 
@@ -446,6 +458,12 @@ class Evaluation(_Strict):
     match_radius_m: Annotated[float, Field(gt=0, le=2)] = 0.25
 
 
+#: Most the truck's part of the stopping distance S may be (w·(v·t2 + B) + ZM +
+#: F, without the sensor's reaction time), metres: 20 m/s, 50 m braking and a
+#: 0.5 s reaction give 67 m.
+MAX_VEHICLE_STOPPING_M = 100.0
+
+
 class Vehicle(_Strict):
     """The ``vehicle`` block: speed, braking and size for the stopping
     distance S and the detection volume (:mod:`bumperlab.bumper`).
@@ -460,18 +478,19 @@ class Vehicle(_Strict):
         The detection volume's width and top above the floor, metres
         (``height_m`` above :data:`FLOOR_MARGIN_M`).
     truck_reaction_s : float
-        Truck reaction time t2, seconds.
+        Truck reaction time t2, seconds, in [0, 10].
     measuring_error_m, foot_clearance_m : float
-        ZM and F of the stopping distance, metres.
+        ZM and F of the stopping distance, metres, each in [0, 5]; the
+        truck's part of S at most :data:`MAX_VEHICLE_STOPPING_M`.
     """
 
     speed_mps: Annotated[float, Field(ge=0, le=20)] = 2.78
     braking_distance_m: Annotated[float, Field(ge=0, le=50)] = 5.0
     width_m: Annotated[float, Field(gt=0, le=10)] = 1.0
     height_m: Annotated[float, Field(gt=FLOOR_MARGIN_M, le=10)] = 2.0  # above the floor margin
-    truck_reaction_s: NonNegFloat = 0.1
-    measuring_error_m: NonNegFloat = 0.1    # ZM
-    foot_clearance_m: NonNegFloat = 0.15    # F
+    truck_reaction_s: _upto(10, zero=True) = 0.1
+    measuring_error_m: _upto(5, zero=True) = 0.1    # ZM
+    foot_clearance_m: _upto(5, zero=True) = 0.15    # F
 
     @model_validator(mode="after")
     def _stopping_distance_positive(self):
@@ -482,6 +501,15 @@ class Vehicle(_Strict):
                                     + self.foot_clearance_m) == 0:
             raise ValueError("the stopping distance S is 0: give speed_mps, braking_distance_m, "
                              "measuring_error_m or foot_clearance_m a value > 0")
+        # the truck's own part of S (t1 = 0, brake wear 1.1) is bounded too: no
+        # truck needs more than MAX_VEHICLE_STOPPING_M to stop, and the sensors'
+        # t1 (<= 5 s latency + 10 s frame period) keeps the whole S finite
+        s_truck = (1.1 * (self.speed_mps * self.truck_reaction_s + self.braking_distance_m)
+                   + self.measuring_error_m + self.foot_clearance_m)
+        if s_truck > MAX_VEHICLE_STOPPING_M:
+            raise ValueError(f"the stopping distance S is {s_truck:.4g} m before the sensor's "
+                             f"reaction time, more than the {MAX_VEHICLE_STOPPING_M:g} m a truck "
+                             "could need; lower speed_mps, truck_reaction_s or braking_distance_m")
         return self
 
 
@@ -537,14 +565,21 @@ def _loc(loc: tuple) -> str:
             continue
         else:
             out += ("." if out else "") + str(part)
-    return out or "(top level)"
+    return shorten(out) if out else "(top level)"
+
+
+#: YAML 1.1's booleans, text in YAML 1.2 (:mod:`bumperlab.yaml12`).
+_YAML11_BOOLS = {"yes", "no", "on", "off", "y", "n"}
 
 
 def _describe(err: dict) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
     got = err.get("input")
-    got_s = "" if isinstance(got, (dict, list)) else f" (got {got!r})"
+    # a bad value is named, cut to a readable length (a 10 MB string is not echoed)
+    got_s = "" if isinstance(got, (dict, list)) else f" (got {shorten(repr(got))})"
+    if kind == "bool_type" and isinstance(got, str) and got.lower() in _YAML11_BOOLS:
+        return f"must be true or false{got_s}; YAML 1.2 reads {got} as text"
     if kind == "extra_forbidden":
         return "unknown key"
     if kind == "missing":
@@ -601,47 +636,11 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{source}: " + "; ".join(parts)) from None
 
 
-class _DuplicateKeyError(yaml.constructor.ConstructorError):
-    """A mapping that gives one key twice (reported like any broken YAML)."""
-
-
-class _ScenarioLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` with two YAML 1.2 rules that PyYAML (YAML 1.1) lacks.
-
-    - A mapping may not repeat a key. PyYAML keeps the last value silently;
-      a repeated key in a scenario is a slip (two ``name`` lines, a block
-      pasted twice) whose first value would be lost unseen.
-    - ``1e6`` and ``2.5e-4`` are numbers. YAML 1.1 wants a dot (``1.0e6``)
-      and reads them as text, which strict validation would then refuse.
-    """
-
-    def construct_mapping(self, node, deep=False):
-        first_seen = {}
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<': merged keys may be overridden
-                continue
-            key = self.construct_object(key_node, deep=True)
-            try:
-                first = first_seen.setdefault(key, key_node)
-            except TypeError:  # unhashable: the base constructor reports it
-                continue
-            if first is not key_node:
-                raise _DuplicateKeyError(
-                    problem=f"duplicate key {key!r} (first given at line "
-                            f"{first.start_mark.line + 1})", problem_mark=key_node.start_mark)
-        return super().construct_mapping(node, deep=deep)
-
-
-# YAML 1.1's float forms, plus an exponent without a dot (1e6, -2E-3)
-_ScenarioLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                  |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
-                  |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-                  |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
-                  |[-+]?\.(?:inf|Inf|INF)
-                  |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."))
+#: The loader of scenario files: YAML 1.2 core schema, no repeated key, bounded
+#: nesting (:mod:`bumperlab.yaml12`).
+_ScenarioLoader = Yaml12Loader
+#: Largest scenario file read, bytes (the examples are ~1 kB).
+MAX_SCENARIO_BYTES = 1 << 20
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -650,7 +649,8 @@ def load_scenario(path: str | Path) -> Scenario:
     Parameters
     ----------
     path : str or Path
-        A UTF-8 YAML file (YAML 1.2 rules: no repeated key, ``1e6`` a number).
+        A UTF-8 YAML 1.2 file (core schema: ``010`` is ten, ``yes`` is text,
+        no repeated key), a regular file of at most :data:`MAX_SCENARIO_BYTES`.
 
     Returns
     -------
@@ -660,27 +660,22 @@ def load_scenario(path: str | Path) -> Scenario:
     Raises
     ------
     ScenarioError
-        The file is missing, unreadable, not YAML (a repeated key included),
-        or does not validate.
+        The file is missing, unreadable, not a regular file, too large, not
+        YAML (a repeated key or too deep a nesting included), or does not
+        validate.
     """
     path = Path(path)
     try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read the file ({exc.strerror})") from None
+        text = read_text_file(path, max_bytes=MAX_SCENARIO_BYTES, what="a YAML scenario")
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
     try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a text file (not UTF-8); expected a YAML scenario") from None
-    if "\x00" in text:
-        raise ScenarioError(f"{path}: not a text file (binary data); expected a YAML scenario")
-    try:
-        data = yaml.load(text, Loader=_ScenarioLoader)
+        data = yaml12.load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(f"{path}: broken YAML{where}: {problem}") from None
+        raise ScenarioError(f"{path}: broken YAML{where}: {shorten(problem, 200)}") from None
     return parse_scenario(data, str(path))
 
 

@@ -14,8 +14,10 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from bumperlab.campaign.lifeline import bind_to_owner
 from bumperlab.campaign.summary import summarise_results
 from bumperlab.io.atomic import json_dumps, staged_output, write_text_atomic
+from bumperlab.text import printable
 from bumperlab.scenario import Scenario, parse_scenario
 
 DEMO_PRESETS = ("corridor", "workshop", "open-hall")
@@ -56,10 +58,14 @@ def _run_scene(args) -> dict:
     """Worker: evaluate one scenario and write its artifacts; returns results."""
     scenario_json, scene_dir = args
     from bumperlab.campaign.artifacts import write_scene_artifacts
+    from bumperlab.campaign.lifeline import owner_alive
     from bumperlab.pipeline import evaluate
 
     scenario = Scenario.model_validate_json(scenario_json)
     results, sim, outputs = evaluate(scenario)
+    # never into a stage whose owner is gone (it is nobody's output)
+    if not owner_alive() or not Path(scene_dir).parent.parent.is_dir():
+        raise RuntimeError("the demo this worker ran for has ended")
     write_scene_artifacts(Path(scene_dir), results, sim, outputs)
     return results
 
@@ -103,7 +109,9 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
         with Progress("{task.description}", BarColumn(), MofNCompleteColumn(),
                       TimeElapsedColumn(), console=console) as progress:
             task = progress.add_task("demo scenes", total=len(jobs))
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            # workers die with this process (bumperlab.campaign.lifeline)
+            with ProcessPoolExecutor(max_workers=workers, initializer=bind_to_owner,
+                                     initargs=(os.getpid(),)) as pool:
                 for res in pool.map(_run_scene, jobs):
                     results.append(res)
                     progress.advance(task)
@@ -112,8 +120,10 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
         write_report(stage, stage / "report.html")
         # wide enough for six 'mean±σ (thesis)' cells, also when piped
         print_tables(summary, console=Console(width=max(Console().width, 150)))
-    console.print(f"demo: {len(results)} scenes → {Path(out_dir)}/summary.json, "
-                  f"{Path(out_dir)}/report.html")
+    # the folder is the user's text: no markup, control characters escaped
+    shown = printable(str(Path(out_dir)))
+    console.print(f"demo: {len(results)} scenes → {shown}/summary.json, {shown}/report.html",
+                  markup=False, highlight=False)
     return summary
 
 
