@@ -96,6 +96,8 @@ def _upto(hi: float, *, zero: bool = False):
     frame period, a ray count) overflows or exhausts memory.
     """
     return Annotated[float, Field(ge=0, le=hi) if zero else Field(gt=0, le=hi)]
+
+
 #: A distance between two cameras (or a camera and a projector) on the truck.
 Baseline = Annotated[float, Field(gt=0, le=MAX_MOUNT_OFFSET_M)]
 MountOffset = Annotated[float, Field(ge=-MAX_MOUNT_OFFSET_M, le=MAX_MOUNT_OFFSET_M)]
@@ -215,8 +217,8 @@ class _StereoOptions(_Strict):
     rays_per_pixel: Annotated[SquareCount, Field(ge=1, le=64)] = 4
     exposure: _upto(1000) = 1.0
     gamma: _upto(10) = 2.2
-    noise_a: _upto(1000, zero=True) = 0.4       # Poisson part of σ² = a·y + b (y in DN)
-    noise_b: _upto(1e6, zero=True) = 1.0       # read-noise variance, DN²
+    noise_a: _upto(1000, zero=True) = 0.4    # Poisson part of σ² = a·y + b (y in DN)
+    noise_b: _upto(1e6, zero=True) = 1.0     # read-noise variance, DN²
     vignetting: bool = True
     num_disparities: Annotated[int, Field(ge=16, le=512)] | None = None
     block_size: Annotated[int, Field(ge=1, le=31), AfterValidator(_odd)] | None = None
@@ -403,10 +405,10 @@ class Lidar2dConfig(_SensorBase):
     beam_divergence_deg: _upto(10, zero=True) | None = None
     subrays: Annotated[int, Field(ge=1, le=64)] = 9
     # LMS200 model (bumperlab.sensors.lidar2d documents each value)
-    exit_diameter_m: _upto(1, zero=True) = 0.01          # beam diameter at the front screen
-    range_sigma_m: _upto(1, zero=True) = 0.005           # statistical range error, 1 σ
-    pulse_length_m: _upto(10) = 0.3          # returns closer than this merge
-    detection_threshold: _upto(1) = 2.5e-4  # least echo energy detected
+    exit_diameter_m: _upto(1, zero=True) = 0.01   # beam diameter at the front screen
+    range_sigma_m: _upto(1, zero=True) = 0.005    # statistical range error, 1 σ
+    pulse_length_m: _upto(10) = 0.3               # returns closer than this merge
+    detection_threshold: _upto(1) = 2.5e-4        # least echo energy detected
 
     RAY_KEYS: ClassVar[tuple[str, ...]] = ("fov_deg / resolution_deg", "subrays")  # see below
 
@@ -460,7 +462,7 @@ class Evaluation(_Strict):
 
 #: Most the truck's part of the stopping distance S may be (w·(v·t2 + B) + ZM +
 #: F, without the sensor's reaction time), metres: 20 m/s, 50 m braking and a
-#: 0.5 s reaction give 67 m.
+#: 0.5 s reaction give 66 m.
 MAX_VEHICLE_STOPPING_M = 100.0
 
 
