@@ -154,17 +154,21 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
     else:  # pragma: no cover - every sensor returns one of the above
         raise TypeError(f"unknown capture type {type(cap).__name__}")
     rate, latency = NOMINAL_TIMING[out.sensor.kind]
+    latency = latency if cfg.latency_s is None else cfg.latency_s
+    stamp = getattr(cap, "timestamp_s", None)
     out.decision, out.obstacles = bumper_decision(
-        out.cloud, scenario.vehicle,
-        detector_latency_s=latency if cfg.latency_s is None else cfg.latency_s,
-        frame_rate_hz=cfg.frame_rate_hz or rate, rng=rng,
-        timestamp_s=getattr(cap, "timestamp_s", None), images=cap,
+        out.cloud, scenario.vehicle, detector_latency_s=latency,
+        frame_rate_hz=cfg.frame_rate_hz or rate, rng=rng, timestamp_s=stamp, images=cap,
+        # the simulated clock: the decision lands the nominal latency after the
+        # capture on any machine (the measured times go to timing_ms)
+        clock=None if stamp is None else (lambda: stamp + latency),
         # a planar lidar sees a 70 mm leg at 4 m with 2–3 beams, 3.5 cm apart,
         # and may see nothing at all in an open hall
         min_cluster_points=2 if isinstance(cap, ScanCapture) else 10,
         min_cluster_extent_m=0.0 if isinstance(cap, ScanCapture) else MIN_CLUSTER_EXTENT_M,
         min_points=0 if isinstance(cap, ScanCapture) else MIN_3D_POINTS,
         sensor_range_m=out.sensor.max_range_m, in_view=out.sensor.in_view,
+        distance=out.sensor.distance_m, min_range_m=out.sensor.min_range_m,
         scan_plane=out.sensor.scan_plane)
     out.timing_ms["detect"] = (time.perf_counter() - t0) * 1e3
 

@@ -189,15 +189,17 @@ def test_a_sensor_that_does_not_see_the_path_stops(scene, run):
     rng = np.random.default_rng(42)
     pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0))
     assert run(pc, in_view=lambda p: np.ones(len(p), bool))[0].decision is Decision.CLEAR
-    assert run(pc, in_view=lambda p: None)[0].decision is Decision.CLEAR   # unknown: no check
+    # a callback that answers nothing vouches for nothing (it passed until issue 12)
+    d, _ = run(pc, in_view=lambda p: None)
+    assert d.decision is Decision.STOP and "returned None" in d.reason
     d, obstacles = run(pc, in_view=lambda p: p[:, 2] < 1.0)   # the volume's top out of view
     assert d.decision is Decision.STOP and "cannot vouch" in d.reason and len(obstacles) == 0
 
 
-def test_a_short_stop_zone_is_judged_where_the_camera_sees_the_whole_path(scene, run):
+def test_a_short_stop_zone_below_the_cameras_view_stops(scene, run):
     # a slow truck: S = 0.93 m, whose 2 m tall cross-section a ±20° camera at
-    # 0.9 m sees only in part, as at the slow zone's end (1.8 m); from 3.0 m on
-    # it sees it all
+    # 0.9 m sees only in part there; it saw all of it from 3.0 m on, which
+    # passed until issue 12 (the stop zone's end is what it must measure)
     from bumperlab.scenario import Vehicle
 
     slow = Vehicle(speed_mps=0.5, braking_distance_m=0.5, width_m=1.0, height_m=2.0)
@@ -208,10 +210,10 @@ def test_a_short_stop_zone_is_judged_where_the_camera_sees_the_whole_path(scene,
 
     rng = np.random.default_rng(43)
     pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0))
-    d, _ = run(pc, vehicle_cfg=slow, in_view=camera, sensor_range_m=7.5)
-    assert d.decision is Decision.CLEAR
-    d, _ = run(pc, vehicle_cfg=slow, in_view=camera, sensor_range_m=2.5)   # it never does
-    assert d.decision is Decision.STOP and "x = 0.93 m" in d.reason
+    for reach in (7.5, 2.5):
+        d, _ = run(pc, vehicle_cfg=slow, in_view=camera, sensor_range_m=reach)
+        assert d.decision is Decision.STOP and "x = 0.89..0.93 m" in d.reason
+        assert "outside its field of view" in d.reason
 
 
 def test_the_range_is_measured_from_the_sensor_to_the_stop_zones_end(scene, run):
@@ -223,10 +225,12 @@ def test_the_range_is_measured_from_the_sensor_to_the_stop_zones_end(scene, run)
     assert run(pc, sensor_range_m=8.0, front_x_m=1.0)[0].decision is Decision.CLEAR
 
 
-def test_the_cross_section_must_be_seen_within_the_range(scene, run):
+def test_the_cross_section_must_be_seen_at_the_stop_zones_end(scene, run):
     # a camera 1.5 m up, tilted 18° down, ±21.5° vertically (the Kinect on the
     # thesis' Paper III mount): its top ray rises 3.5°, so it sees the top of a
-    # 2 m path only from 8.2 m on; with a 4 m range it never does
+    # 2 m path only from 8.2 m on, beyond the stop zone's end (6.48 m): what
+    # hangs at the top of the path at the zone's end is never seen as the
+    # truck drives towards it (a 10 m range passed until issue 12)
     rng = np.random.default_rng(45)
     pc = scene.cloud(scene.floor(rng), scene.wall(rng, x=15.0), origin=(0.0, 0.0, 1.5))
     top, bottom = np.tan(np.deg2rad(-18.0 + 21.5)), np.tan(np.deg2rad(18.0 + 21.5))
@@ -235,9 +239,14 @@ def test_the_cross_section_must_be_seen_within_the_range(scene, run):
         dz = p[:, 2] - 1.5
         return (dz <= top * p[:, 0]) & (dz >= -bottom * p[:, 0]) & (np.abs(p[:, 1]) <= p[:, 0])
 
-    assert run(pc, in_view=camera, sensor_range_m=10.0)[0].decision is Decision.CLEAR
-    d, _ = run(pc, in_view=camera, sensor_range_m=4.0)
-    assert d.decision is Decision.STOP and "field of view misses" in d.reason
+    def level(p):
+        dz = p[:, 2] - 1.5
+        return (np.abs(dz) <= np.tan(np.deg2rad(21.5)) * p[:, 0]) & (np.abs(p[:, 1]) <= p[:, 0])
+
+    for reach in (10.0, 4.0):
+        d, _ = run(pc, in_view=camera, sensor_range_m=reach)
+        assert d.decision is Decision.STOP and "outside its field of view" in d.reason
+    assert run(pc, in_view=level, sensor_range_m=10.0)[0].decision is Decision.CLEAR
 
 
 # --- a partly covered lens -------------------------------------------------------------
@@ -327,7 +336,7 @@ def test_a_planar_lidar_turned_away_still_stops(run):
         lidar = _lidar(**mount)
         d, _ = run(_empty_scan(lidar), min_points=0, in_view=lidar.in_view,
                    sensor_range_m=lidar.max_range_m, scan_plane=lidar.scan_plane)
-        assert d.decision is Decision.STOP and "field of view misses" in d.reason
+        assert d.decision is Decision.STOP and "outside its field of view" in d.reason
 
 
 def test_a_low_scan_plane_is_not_taken_for_the_floor(run):
@@ -399,5 +408,9 @@ def test_a_tof_whose_threshold_blanks_the_black_rig_slows_instead_of_clearing():
     out = capture_all(build(sc))["tof"]
     assert out.sensor.max_range_m == pytest.approx(3.14, abs=0.01)
     detect_sensor(out, sc, stream(sc.seed, STREAM_DETECT, 0))
-    assert out.decision.decision is Decision.SLOW, out.decision.reason
-    assert "sensor range 3.14 m does not reach" in out.decision.reason
+    # since issue 12 it STOPs rather than SLOWs: near its 3.14 m reach (x =
+    # 2.92..3.14 m, two frame periods) its ±19.8° view misses the path's top
+    # (2 m) below 3.05 m, so it does not measure the end of what it vouches for
+    assert out.decision.decision is Decision.STOP, out.decision.reason
+    assert "does not measure the end of its stop zone (x = 2.92..3.14 m)" in out.decision.reason
+    assert "5 outside its field of view" in out.decision.reason

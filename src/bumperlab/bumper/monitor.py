@@ -256,7 +256,11 @@ def coverage_faults(section: np.ndarray, visible: np.ndarray | None) -> list[str
     """
     if visible is None:
         return []
-    visible = np.asarray(visible, dtype=bool)
+    from bumperlab.bumper.coverage import checked_mask
+
+    visible, faults = checked_mask(visible, len(section), "the field-of-view callback")
+    if faults:
+        return faults
     missed = int(np.count_nonzero(~visible))
     if not missed:
         return []
@@ -556,7 +560,7 @@ class FaultMonitor:
         self._history: dict = {}   # input name -> its last FROZEN_HISTORY copies
 
     def check(self, frame_timestamp_s: float | None, now_s: float, *, images=None,
-              points=None) -> list[str]:
+              points=None, min_points: int | None = None) -> list[str]:
         """Faults of this frame; empty when the input can be trusted.
 
         Parameters
@@ -567,6 +571,9 @@ class FaultMonitor:
             See :func:`named_images` (a depth sensor's intensity image is
             not judged).
         points : PointCloud or (n, 3) float, optional
+        min_points : int, optional
+            Replaces the monitor's ``min_points`` for this frame (the
+            bumper's one rule, :func:`bumperlab.bumper.pipeline.bumper_decision`).
 
         Returns
         -------
@@ -584,7 +591,10 @@ class FaultMonitor:
                 if img is not None:
                     frames["image " + name] = np.array(img, copy=True)
         if points is not None:
-            faults += point_faults(points, **self.point_options)
+            options = dict(self.point_options)
+            if min_points is not None:
+                options["min_points"] = int(min_points)
+            faults += point_faults(points, **options)
             p = points.points if isinstance(points, PointCloud) else np.asarray(points, float)
             if p.size:
                 frames["point cloud"] = np.array(p, copy=True)

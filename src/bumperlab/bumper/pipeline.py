@@ -7,9 +7,11 @@ import math
 import numpy as np
 
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
+from bumperlab.bumper.coverage import measured_end_faults, reach_x_m
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
-from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults, coverage_faults,
+from bumperlab.bumper.freshness import decision_age_faults
+from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults,
                                       frame_image_faults, point_faults)
 from bumperlab.bumper.stopping import from_vehicle
 from bumperlab.bumper.volume import DetectionVolume
@@ -39,17 +41,21 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                     floor_margin_m: float = FLOOR_MARGIN_M, prior_height_m: float = 0.0,
                     front_x_m: float = 0.0, slow_length_m: float | None = None,
                     min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
-                    in_view=None, scan_plane=None) -> tuple[BumperDecision, PointCloud]:
+                    in_view=None, scan_plane=None, distance=None, min_range_m: float = 0.0,
+                    clock=None) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
     1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
        stale, frozen, implausible, images too); without one, the stateless
-       :func:`~bumperlab.bumper.monitor.point_faults`. Any fault: STOP.
+       :func:`~bumperlab.bumper.monitor.point_faults`; ``min_points`` both
+       ways. Any fault: STOP.
     2. Floor removal (:func:`~bumperlab.bumper.floor.remove_floor`).
     3. Stopping distance S (:func:`~bumperlab.bumper.stopping.from_vehicle`)
        and the detection volume (:class:`DetectionVolume`), tested on the
        obstacle points' heights above the fitted floor.
     4. Clusters and the decision (:func:`~bumperlab.bumper.decision.decide`).
+    5. With a ``clock``: the frame's age when the decision is made
+       (:func:`~bumperlab.bumper.freshness.decision_age_faults`).
 
     Parameters
     ----------
@@ -65,7 +71,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     timestamp_s : float, optional
         Capture time of the frame (required with a ``monitor``).
     now_s : float, optional
-        Time of the decision; default ``timestamp_s + detector_latency_s``.
+        Time the frame arrives for the input checks (default: ``clock()``
+        when given).
     monitor : FaultMonitor, optional
         This sensor's monitor (keep one per sensor across frames).
     images : optional
@@ -79,9 +86,9 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     front_x_m, slow_length_m
         See :class:`DetectionVolume`.
     min_points : int
-        Without a monitor: fewer points is a fault (a 3D sensor sees at least
-        the floor; default :data:`~bumperlab.bumper.monitor.MIN_3D_POINTS`,
-        pass a small number for a planar lidar).
+        Fewer points is a fault, with or without a monitor (it replaces the
+        monitor's own): a 3D sensor sees at least the floor; default
+        :data:`~bumperlab.bumper.monitor.MIN_3D_POINTS`, 0 for a planar lidar.
     sensor_range_m : float, optional
         The farthest the sensor measures from its origin, metres. A sensor
         that cannot see to the end of the stop zone (``front_x_m + S``)
@@ -89,12 +96,19 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         slow to a speed whose stopping distance fits the sensor's range); so
         does an unknown (NaN) range.
     in_view : callable, optional
-        ``in_view(points) -> (n,) bool or None``: which vehicle-frame points
-        the sensor's field of view holds
-        (:meth:`bumperlab.sensors.base.Sensor.in_view`). If the path's
-        cross-section is not all in view at any distance between the stop
-        zone's end and the end of the sensor's range (:func:`_coverage_faults`),
-        the decision is STOP.
+        ``in_view(points) -> (n,) bool``: which vehicle-frame points the
+        sensor's field of view holds
+        (:meth:`bumperlab.sensors.base.Sensor.in_view`). Unless the sensor
+        measures (in view, at least ``min_range_m`` away) the path's
+        cross-section at the end of its stop zone
+        (:func:`~bumperlab.bumper.coverage.measured_end_faults`), or if the
+        callback returns anything but such an array, the decision is STOP.
+    distance : callable, optional
+        ``distance(points) -> (n,) float``, metres, in the metric of the
+        sensor's range (:meth:`bumperlab.sensors.base.Sensor.distance_m`).
+    min_range_m : float
+        The sensor's minimum range in that metric, metres
+        (:attr:`bumperlab.sensors.base.Sensor.min_range_m`).
     scan_plane : callable, optional
         ``scan_plane(xy) -> (height_m, half_spot_m) or None``: for a planar
         scanner, the height of its scan plane over vehicle-frame (x, y) and
@@ -105,6 +119,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         floor margin and, with half its spot, below the top of the lying
         test piece (:data:`LYING_PIECE_TOP_M`) (:func:`_scan_plane_reason`).
         Its floor is the expected one (``prior_height_m``), never fitted.
+    clock : callable, optional
+        ``clock() -> float``, seconds, the clock of ``timestamp_s``: read
+        when the decision is made; a frame older then than
+        ``detector_latency_s`` (the latency S assumes) is stale: STOP.
 
     Notes
     -----
@@ -133,12 +151,16 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     origin = cloud.origin if isinstance(cloud, PointCloud) else np.zeros(3)
     if not np.isfinite(prior_height_m):
         raise ValueError(f"prior_height_m must be finite, got {prior_height_m!r}")
+    if now_s is None and clock is not None:
+        now_s = float(clock())
     if monitor is not None:
         faults = [] if now_s is not None else [
             "missing: no clock (now_s): the frame's age cannot be judged"]
         # without a clock the other checks still run (and update the monitor)
         faults += monitor.check(timestamp_s, timestamp_s if now_s is None else now_s,
-                                images=images, points=cloud)
+                                images=images, points=cloud, min_points=min_points)
+        if cloud is None:
+            faults.append("missing: no point cloud")
     else:
         faults = point_faults(cloud, min_points=min_points)
         faults += frame_image_faults(images)
@@ -154,11 +176,14 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     volume = DetectionVolume.from_vehicle(vehicle_cfg, stop_length_m=stop_length,
                                           slow_length_m=slow_length_m, front_x_m=front_x_m,
                                           floor_margin_m=floor_margin_m)
-    reach = _reach_x_m(origin, sensor_range_m)
+    reach = reach_x_m(origin, sensor_range_m)
     if math.isnan(reach):
         reach = -math.inf        # an unknown (NaN) range vouches for nothing
     if in_view is not None:
-        faults = _coverage_faults(volume, in_view, prior_height_m, reach)
+        faults = measured_end_faults(volume, in_view=in_view, floor_height_m=prior_height_m,
+                                     reach_x=reach, speed_mps=vehicle_cfg.speed_mps,
+                                     frame_rate_hz=frame_rate_hz, distance=distance,
+                                     min_range_m=min_range_m)
         if faults:
             return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
     if floor_margin_m < 0:
@@ -204,6 +229,12 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
             # STOP, so a planar lidar beside a 3D sensor would otherwise stop
             # the truck on every clear path
             decision = BumperDecision(Decision.SLOW, None, 0, reason)
+    if clock is not None:
+        # judged when the decision is made, after the work (not before it)
+        faults = decision_age_faults(timestamp_s, float(clock()), latency_s=detector_latency_s,
+                                     frame_rate_hz=frame_rate_hz)
+        if faults:
+            return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
     return decision, obstacles
 
 
@@ -258,41 +289,3 @@ def _scan_plane_reason(volume: DetectionVolume, crossing, floor_height_m: float)
                 f"({volume.floor_margin_m:.2f} m) in {zone}: what it meets there is dropped "
                 "as floor, and the floor hides what lies beyond; it cannot vouch for a clear path")
     return None
-
-
-#: Distances from the stop zone's end to the far end of the view at which
-#: :func:`_coverage_faults` looks for the path's whole cross-section.
-COVERAGE_STEPS = 8
-
-
-def _reach_x_m(origin: np.ndarray, sensor_range_m: float | None) -> float:
-    """x up to which the sensor measures straight ahead: its origin plus its
-    range (inf when the range is unknown); NaN for a NaN range."""
-    if sensor_range_m is None:
-        return math.inf
-    return float(origin[0]) + float(sensor_range_m)
-
-
-def _coverage_faults(volume: DetectionVolume, in_view, floor_height_m: float,
-                     reach_x_m: float) -> list[str]:
-    """Faults unless the path's whole cross-section is in view somewhere ahead.
-
-    A forward-looking camera never sees the floor just in front of the truck;
-    what it must see is the whole cross-section of the path (width x height)
-    at some distance between the stop zone's end and the end of its range
-    (the slow zone's end when the range is unknown): an obstacle the truck
-    drives towards is then seen before it is in the stop zone. A slow truck's
-    stop zone ends so close that no camera sees all of its height there. A
-    sensor whose range ends before the stop zone is judged where its range
-    ends (its CLEAR then becomes SLOW, :func:`bumper_decision`).
-    """
-    far = volume.slow_end_x_m if not math.isfinite(reach_x_m) else reach_x_m
-    near = min(volume.stop_end_x_m, far)
-    faults: list[str] = []
-    for x in np.linspace(near, max(far, near), COVERAGE_STEPS):
-        section = volume.far_section(x_m=x, floor_height_m=floor_height_m)
-        found = coverage_faults(section, in_view(section))
-        if not found:
-            return []
-        faults = faults or found       # report the nearest section's
-    return faults

@@ -135,6 +135,35 @@ class Sensor(ABC):
         """The farthest distance this sensor measures, metres (the bumper
         compares it with the stopping distance)."""
 
+    @property
+    def min_range_m(self) -> float:
+        """The nearest distance this sensor measures, metres, in the metric
+        of :meth:`distance_m` (0: it measures from its lens on). Nearer than
+        this, an obstacle returns nothing: the bumper asks the sensor to
+        measure the end of its stop zone (:mod:`bumperlab.bumper.coverage`)."""
+        return 0.0
+
+    def distance_m(self, points: np.ndarray) -> np.ndarray:
+        """The distance of vehicle-frame points in the metric the sensor's
+        range limits (:attr:`min_range_m`, :attr:`max_range_m`) apply to.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Vehicle frame, metres.
+
+        Returns
+        -------
+        (n,) float
+            Metres: the depth along the optical axis (camera z) for a sensor
+            with a ``camera``, else the distance from :meth:`origin`.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        T = self.T_vehicle_sensor
+        if getattr(self, "camera", None) is None:
+            return np.linalg.norm(p - T[:3, 3], axis=1)
+        return (p - T[:3, 3]) @ T[:3, 2]
+
     @abstractmethod
     def capture(self, scene, rng: np.random.Generator):
         """Measure the scene once; returns the sensor's capture type."""

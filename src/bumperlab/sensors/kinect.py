@@ -757,6 +757,12 @@ class Kinect(DepthCamera):
         return float(self.range_m[1])
 
     @property
+    def min_range_m(self) -> float:
+        """The near end of the valid depth range (depth along the optical
+        axis), metres: 0.8 m, 0.4 m in near mode; nearer depths are dropped."""
+        return float(self.range_m[0])
+
+    @property
     def effective_angular_resolution(self) -> tuple[float, float]:
         """The correlation window's angular size, radians (≈ 0.89°).
 

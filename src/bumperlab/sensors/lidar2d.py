@@ -287,6 +287,17 @@ class Lidar2D(Sensor):
                 & (np.linalg.norm(local, axis=1) <= self.max_range_m))
         return seen[inverse]
 
+    def distance_m(self, points: np.ndarray) -> np.ndarray:
+        """Distance from the scanner at which its plane crosses each point's
+        vertical line (inf where it does not cross it), metres: what its range
+        limits apply to. Its pulse time of flight has no minimum range in
+        this model (:attr:`min_range_m` 0)."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        h, _ = self.scan_plane(p[:, :2])
+        crossing = np.column_stack([p[:, :2], h]) - self.T_vehicle_sensor[:3, 3]
+        d = np.linalg.norm(crossing, axis=1)
+        return np.where(np.isfinite(d), d, np.inf)
+
     def scan_plane(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Height of the scan plane over vehicle-frame (x, y) and half the spot there.
 

@@ -240,6 +240,10 @@ AMPLITUDE_THRESHOLD = 2.5e-4
 #: B56.5's test pieces are "black, reflectance < 6 % (if optical)"
 #: (:mod:`bumperlab.rig.standards`).
 DARKEST_TARGET_REFLECTANCE = 0.06
+#: Reflectance of the brightest Lambertian target the camera must vouch for
+#: (white paint reflects 0.85 in the near infrared; 1.0 bounds every matte
+#: surface; a retro-reflector saturates farther, see the module notes).
+BRIGHTEST_TARGET_REFLECTANCE = 1.0
 
 
 def unambiguous_range(modulation_hz: float) -> float:
@@ -613,6 +617,48 @@ class TofCamera(DepthCamera):
         (:meth:`detection_range_m`). The bumper's range rule then turns its
         CLEAR into SLOW."""
         return float(min(self.unambiguous_range_m, self.detection_range_m()))
+
+    def saturation_range_m(self, reflectance: float = BRIGHTEST_TARGET_REFLECTANCE) -> float:
+        """Nearer than this, a target facing the camera saturates its pixels.
+
+        Its brightest sample, ``(1 + DEMODULATION_CONTRAST·2/π) ·
+        ELECTRONS_PER_IRRADIANCE · ρ · LED_IRRADIANCE_1M / r²`` electrons
+        (ambient light and dark current left out: they only add), fills the
+        well (:data:`FULL_WELL_E`), and a saturated pixel is no return.
+
+        Parameters
+        ----------
+        reflectance : float
+            Near-infrared reflectance, 0–1 (default
+            :data:`BRIGHTEST_TARGET_REFLECTANCE`).
+
+        Returns
+        -------
+        float
+            Metres from the camera.
+
+        Examples
+        --------
+        >>> from bumperlab.scenario import TofConfig
+        >>> round(TofCamera(name="tof", config=TofConfig(kind="tof")).saturation_range_m(), 2)
+        0.57
+        """
+        peak_1m = ((1.0 + DEMODULATION_CONTRAST * 2.0 / np.pi) * ELECTRONS_PER_IRRADIANCE
+                   * reflectance * LED_IRRADIANCE_1M)
+        return float(np.sqrt(peak_1m / FULL_WELL_E))
+
+    @property
+    def min_range_m(self) -> float:
+        """The nearest distance (from the lens) at which the camera measures
+        every Lambertian target: a white one nearer saturates
+        (:meth:`saturation_range_m`); the phase itself has no minimum."""
+        return self.saturation_range_m()
+
+    def distance_m(self, points: np.ndarray) -> np.ndarray:
+        """Distance from the lens, metres: the camera measures range along
+        each ray (its phase), and its limits are ranges."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        return np.linalg.norm(p - self.T_vehicle_sensor[:3, 3], axis=1)
 
     def calibration(self) -> dict:
         """Intrinsics, modulation and ``T_vehicle_sensor`` as plain data.

@@ -174,6 +174,29 @@ class StereoCamera(Sensor):
         return float(self.config.max_distance_m)
 
     @property
+    def min_range_m(self) -> float:
+        """The nearest depth (optical axis) the matcher measures, metres.
+
+        Its disparity search reaches at least f·B / ``min_distance_m``
+        (:func:`bumperlab.stereo.constraints.disparity_range`), so that is
+        the nearest depth it vouches for; a ``num_disparities`` override may
+        search less: at least disparity ``num_disparities − 1`` (the search
+        starts at 0 or more), i.e. depth f·B / (num_disparities − 1), in
+        each matched pair.
+        """
+        near = float(self.config.min_distance_m)
+        n = self.config.num_disparities
+        if n is None:
+            return near
+        pairs = getattr(self.config, "pairs", "horizontal")
+        fbs = []
+        if pairs in ("both", "horizontal"):
+            fbs.append(self._camera.fx * self.baseline_lr_m)
+        if pairs in ("both", "vertical") and self.baseline_lu_m:
+            fbs.append(self._camera.fy * self.baseline_lu_m)
+        return max([near] + [fb / (int(n) - 1) for fb in fbs])
+
+    @property
     def angular_resolution(self) -> tuple[float, float]:
         """(1/fx, 1/fy) radians: the angle between neighbouring pixels on the axis."""
         return self._camera.pixel_pitch
