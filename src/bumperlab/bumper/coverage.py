@@ -177,7 +177,8 @@ def measured_end_faults(volume, *, in_view, floor_height_m: float, reach_x: floa
         why.append(f"{n_near} lie nearer than its minimum range ({min_range_m:.2f} m)")
     if n_out:
         why.append(f"{n_out} outside its field of view")
-    span = f"x = {xs[0]:.2f}" + ("" if xs[-1] - xs[0] < 0.005 else f"..{xs[-1]:.2f}")
+    lo, hi = f"{xs[0]:.2f}", f"{xs[-1]:.2f}"
+    span = f"x = {lo}" + ("" if lo == hi else f"..{hi}")
     return [f"implausible: the sensor does not measure the end of its stop zone ({span} m): "
             f"at x = {xs[k]:.2f} m, of the {len(sections[0])} points of the path's "
             f"cross-section ({volume.floor_margin_m:.2f}..{volume.vehicle_height_m:.2f} m "
