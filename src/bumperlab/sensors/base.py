@@ -189,8 +189,8 @@ class Sensor(ABC):
         (n,) bool or None
             For a sensor with a ``camera`` (pinhole intrinsics of the frame
             ``T_vehicle_sensor``): in front of it and inside its image. None
-            for a sensor without one (a planar lidar vouches for its plane
-            only).
+            for a sensor without one: what it measures is unknown, and the
+            bumper does not take its CLEAR (a planar lidar gives its own).
         """
         camera = getattr(self, "camera", None)
         if camera is None:
