@@ -127,7 +127,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     Notes
     -----
     Fail-safe rules besides the input checks: with a ``monitor`` the frame's
-    age needs the clock (``now_s``; without it: STOP); without a monitor a
+    age needs the clock (``now_s`` or ``clock``; without: STOP); without a monitor a
     given ``timestamp_s`` and ``now_s`` are still judged
     (:func:`~bumperlab.bumper.monitor.age_faults`, the monitor's default
     limit). The floor is the lowest surface in view: when at least
