@@ -162,7 +162,7 @@ def test_a_sensor_that_does_not_see_the_path_stops(mount):
                          "sensors": [{"kind": "tof", **mount}], "ground_truth": "exact"})
     _, outputs = pipeline.simulate_and_detect(sc)
     d = outputs["tof"].decision
-    assert d.decision is Decision.STOP and "field of view misses 25 of 25" in d.reason
+    assert d.decision is Decision.STOP and "25 outside its field of view" in d.reason
 
 
 def _in_frame(T, points):
