@@ -180,7 +180,7 @@ def test_a_planar_lidar_seeing_nothing_is_no_fault_under_a_monitor(run, timing):
 # --- the frame's age at the decision --------------------------------------------------
 
 class _Clock:
-    """A fake clock; the floor fit (the work) advances it by ``work_s``."""
+    """A fake clock; the clustering (the work) advances it by ``work_s``."""
 
     def __init__(self, start_s, work_s):
         self.t, self.work_s = start_s, work_s
@@ -192,12 +192,12 @@ class _Clock:
 def _slow_work(monkeypatch, clock):
     import bumperlab.bumper.pipeline as bp
 
-    fit = bp.fit_floor
+    decide = bp.decide
 
-    def fit_and_wait(*args, **kwargs):
+    def decide_and_wait(*args, **kwargs):
         clock.t += clock.work_s
-        return fit(*args, **kwargs)
-    monkeypatch.setattr(bp, "fit_floor", fit_and_wait)
+        return decide(*args, **kwargs)
+    monkeypatch.setattr(bp, "decide", decide_and_wait)
 
 
 @pytest.mark.parametrize("with_monitor", [False, True])
