@@ -35,7 +35,7 @@ from bumperlab.geometry import grid_side
 PRESETS = ("corridor", "workshop", "basement", "open-hall")
 WALL_TEXTURES = ("brick", "gravel", "grass", "concrete", "plain", "none")
 FLOOR_TEXTURES = ("concrete", "tiles", "plain")
-RIG_MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none")
+RIG_MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none")
 STEREO_METHODS = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc")
 
 #: Points up to this height above the fitted floor are taken as floor and
@@ -124,8 +124,8 @@ class RigPlacement(_Strict):
 
     Attributes
     ----------
-    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none"}
-        ``"none"``: an empty scene.
+    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none"}
+        ``"none"``: an empty scene; ``"pallet"``: a EUR pallet lying across the path.
     distance_m : float
         Sensor origin to the rig's front plane along x, metres, in (0.3, 30].
     lateral_m : float
@@ -136,7 +136,8 @@ class RigPlacement(_Strict):
         Surface class of the test items.
     """
 
-    model: Literal["paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none"] = "paper4"
+    model: Literal["paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet",
+                   "none"] = "paper4"
     distance_m: Annotated[float, Field(gt=0.3, le=30)] = 5.0
     lateral_m: Annotated[float, Field(ge=-10, le=10)] = 0.0
     yaw_deg: Annotated[float, Field(ge=-180, le=180)] = 0.0

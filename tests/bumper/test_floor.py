@@ -13,19 +13,20 @@ def _angle_deg(plane, normal):
     return np.rad2deg(np.arccos(np.clip(abs(plane[:3] @ n), -1, 1)))
 
 
-@pytest.mark.parametrize("pitch_deg, roll_deg", [(2.0, 0.0), (0.0, -2.0), (1.4, 1.4)])
+# within the mount's tolerance (MAX_TILT_DEG = 1°, MAX_OFFSET_M = 3 cm; decision 003)
+@pytest.mark.parametrize("pitch_deg, roll_deg", [(0.8, 0.0), (0.0, -0.8), (0.6, 0.6)])
 def test_tilted_offset_floor_is_recovered_and_removed(scene, pitch_deg, roll_deg):
     rng = np.random.default_rng(3)
-    floor = scene.floor(rng, pitch_deg=pitch_deg, roll_deg=roll_deg, offset_m=0.03)
+    floor = scene.floor(rng, pitch_deg=pitch_deg, roll_deg=roll_deg, offset_m=0.02)
     tp, tr = np.tan(np.deg2rad(pitch_deg)), np.tan(np.deg2rad(roll_deg))
     box = scene.box(rng, z=(0.0, 0.6))
-    box[:, 2] += 0.03 + tp * box[:, 0] + tr * box[:, 1]          # stands on the tilted floor
-    true_h = box[:, 2] - (0.03 + tp * box[:, 0] + tr * box[:, 1])
+    box[:, 2] += 0.02 + tp * box[:, 0] + tr * box[:, 1]          # stands on the tilted floor
+    true_h = box[:, 2] - (0.02 + tp * box[:, 0] + tr * box[:, 1])
     pc = scene.cloud(floor, box)
     obstacles, plane = remove_floor(pc, rng=rng)
 
-    assert _angle_deg(plane, [-tp, -tr, 1.0]) < 0.5
-    assert abs(-plane[3] / plane[2] - 0.03) < 0.01                # height under the origin
+    assert _angle_deg(plane, [-tp, -tr, 1.0]) < 0.1
+    assert abs(-plane[3] / plane[2] - 0.02) < 0.005               # height under the origin
     # >= 99 % of the floor removed, every obstacle point above the margin kept
     kept = {tuple(p) for p in obstacles.points}
     floor_kept = sum(tuple(p) in kept for p in floor)

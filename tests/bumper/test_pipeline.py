@@ -32,13 +32,22 @@ def test_standing_human_cylinder_alone_stops(scene, run):
     assert d.decision is Decision.STOP and d.nearest_obstacle_m == pytest.approx(2.965, abs=0.01)
 
 
-@pytest.mark.parametrize("pitch_deg", [0.0, 2.0])
+@pytest.mark.parametrize("pitch_deg", [0.0, 0.8])
 def test_floor_and_far_wall_only_is_clear(scene, run, pitch_deg):
-    # a 2° floor is 0.5 m above z = 0 at 14 m: only the floor fit keeps it from stopping
+    # a 0.8° floor is 0.2 m above z = 0 at 14 m: only the floor fit keeps it from stopping
     rng = np.random.default_rng(12)
-    d, _ = run(scene.cloud(scene.floor(rng, pitch_deg=pitch_deg, offset_m=0.03),
+    d, _ = run(scene.cloud(scene.floor(rng, pitch_deg=pitch_deg, offset_m=0.02),
                            scene.wall(rng, x=15.0)))
     assert d.decision is Decision.CLEAR and d.nearest_obstacle_m is None
+
+
+def test_a_floor_tilted_beyond_the_mounts_tolerance_is_not_clear(scene, run):
+    # 2° is twice MAX_TILT_DEG: the mount (or the floor) is not what the
+    # calibration says; the floor ahead rises into the volume (decision 003)
+    rng = np.random.default_rng(12)
+    d, _ = run(scene.cloud(scene.floor(rng, pitch_deg=2.0, offset_m=0.03),
+                           scene.wall(rng, x=15.0)))
+    assert d.decision is not Decision.CLEAR
 
 
 def test_object_beyond_s_in_slow_zone_slows(scene, run):
@@ -331,9 +340,10 @@ def test_a_planar_lidar_turned_away_still_stops(run):
 
 
 def test_a_low_scan_plane_is_not_taken_for_the_floor(run):
-    # a lidar 0.1 m up: 0.1 m is within the floor fit's 0.1 m of the expected
-    # floor, so a fitted "floor" through its own scan would remove the lying
-    # piece 3 m ahead (and the walls) as floor
+    # a lidar 0.1 m up: a fitted "floor" through its own scan would remove the
+    # lying piece 3 m ahead (and the walls) as floor; its floor is the
+    # expected one, and the fit, held to the mount's prior (3 cm), no longer
+    # admits a plane 0.1 m up either (decision 003)
     lidar = _lidar(mount_height_m=0.1)
     a = np.deg2rad(np.arange(-90.0, 90.5, 0.5))
     r = np.where(np.abs(a) < np.deg2rad(5.0), 3.0 / np.cos(a), 7.0)
@@ -343,8 +353,8 @@ def test_a_low_scan_plane_is_not_taken_for_the_floor(run):
                sensor_range_m=lidar.max_range_m, scan_plane=lidar.scan_plane)
     assert d.decision is Decision.STOP and d.nearest_obstacle_m == pytest.approx(3.0, abs=0.01)
     d, _ = run(scan, min_points=0, min_cluster_points=2, in_view=lidar.in_view,
-               sensor_range_m=lidar.max_range_m)          # the floor fitted through the scan
-    assert d.decision is Decision.CLEAR
+               sensor_range_m=lidar.max_range_m)          # the floor fitted
+    assert d.decision is Decision.STOP and d.nearest_obstacle_m == pytest.approx(3.0, abs=0.01)
 
 
 @pytest.mark.parametrize("height_m, decision", [(0.5, "slow"), (0.1, "stop")])

@@ -28,6 +28,19 @@ from bumperlab.geometry import PointCloud
 from bumperlab.scenario import FLOOR_MARGIN_M  # noqa: F401  (re-exported)
 
 
+#: Largest offset of the floor's height at the sensor's foot from the mount's
+#: prior, metres (module notes, docs/decisions/003-floor-held-to-the-mount.md).
+MAX_OFFSET_M = 0.03
+#: Largest tilt of the floor from the mount's prior, degrees (same notes).
+MAX_TILT_DEG = 1.0
+#: A point more than this many inlier thresholds below a plane ...
+BELOW_FACTOR = 1.5
+#: ... costs that plane this many inliers (the floor is the lowest surface).
+BELOW_WEIGHT = 4
+#: Times the fit looks for a surface under the plane it chose (module notes).
+PEEL_DEPTH = 2
+
+
 def prior_plane(height_m: float = 0.0) -> np.ndarray:
     """The horizontal plane ``z = height_m``, as (4,) ``(0, 0, 1, -height_m)``."""
     return np.array([0.0, 0.0, 1.0, -float(height_m)])
@@ -126,16 +139,26 @@ def band_mask(points: np.ndarray, *, prior_height_m: float, max_offset_m: float,
 
 
 @njit(cache=True)
-def _scores(h, threshold, out):
-    # per hypothesis (column of h): inliers minus the points far below it
-    # (a loop over the rows: NumPy's axis-0 counts of two temporaries cost 3x)
-    below = -3.0 * threshold
+def _scores(h, z_prior, threshold, below_m, below_weight, anchor_m, out, anchored, raised):
+    # per hypothesis (column of h): inliers minus below_weight x the points more
+    # than below_m below it; and its inliers where the plane (z − h) lies within
+    # anchor_m of the prior (anchored) or more than anchor_m above it (raised).
+    # A loop over the rows: NumPy's axis-0 counts of the temporaries cost 3x.
     for k in range(h.shape[1]):
         out[k] = 0
+        anchored[k] = 0
+        raised[k] = 0
     for i in range(h.shape[0]):
+        zp = z_prior[i]
         for k in range(h.shape[1]):
             v = h[i, k]
-            out[k] += np.int64(abs(v) < threshold) - np.int64(v < below)
+            if abs(v) < threshold:
+                out[k] += 1
+                rise = zp - v
+                anchored[k] += np.int64(abs(rise) <= anchor_m)
+                raised[k] += np.int64(rise > anchor_m)
+            elif v < -below_m:
+                out[k] -= below_weight
     return out
 
 
@@ -150,11 +173,33 @@ def _refine(points: np.ndarray) -> np.ndarray:
     return np.append(n, -n @ centre)
 
 
+def _anchor_ok(heights: np.ndarray, z_prior: np.ndarray, *, threshold_m: float,
+               anchor_m: float, need: int) -> bool:
+    """The anchor rule (module notes) for one plane: (n,) heights of points
+    above it and above the prior, metres."""
+    inl = np.abs(heights) < threshold_m
+    rise = z_prior - heights                    # the plane's height above the prior
+    if not np.any(inl & (rise > anchor_m)):
+        return True
+    return int(np.count_nonzero(inl & (np.abs(rise) <= anchor_m))) >= need
+
+
+def _is_surface(heights: np.ndarray, threshold_m: float) -> bool:
+    """Whether a plane is a surface of its own, not the lower tail of a noisy
+    surface above it: more points lie within half a threshold of it than
+    within half a threshold of the plane one threshold higher; (n,) heights
+    above it, metres."""
+    half = 0.5 * threshold_m
+    on = np.count_nonzero(np.abs(heights) < half)
+    return on > np.count_nonzero(np.abs(heights - threshold_m) < half)
+
+
 def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: float = 0.0,
-              iterations: int = 64, max_tilt_deg: float = 5.0, max_offset_m: float = 0.10,
-              inlier_threshold_m: float = 0.02, min_floor_points: int = 50,
-              score_points: int = 2048) -> tuple[np.ndarray, int]:
-    """Fit the floor plane, constrained by the mount geometry.
+              pivot_xy=(0.0, 0.0), iterations: int = 64, max_tilt_deg: float = MAX_TILT_DEG,
+              max_offset_m: float = MAX_OFFSET_M, inlier_threshold_m: float = 0.02,
+              min_floor_points: int = 50, score_points: int = 2048,
+              _depth: int = 0) -> tuple[np.ndarray, int]:
+    """Fit the floor plane, held to the mount's prior (module notes).
 
     Parameters
     ----------
@@ -164,22 +209,28 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
         Source of the RANSAC samples.
     prior_height_m : float
         Expected floor height in the vehicle frame (0 by REP 103), metres.
+    pivot_xy : (2,) float
+        Vehicle-frame (x, y) where the height offset is judged: the sensor's
+        foot (its origin's x, y), metres (module notes).
     iterations : int
         RANSAC hypotheses (three points each); the prior plane is always one
         more. 64 finds the floor with probability > 0.9998 even when half the
         candidate points are not floor.
     max_tilt_deg : float
-        Largest admissible angle between the floor normal and z, degrees.
+        Largest admissible angle between the floor normal and z, degrees
+        (:data:`MAX_TILT_DEG`).
     max_offset_m : float
-        Largest admissible difference between the plane's height under the
-        vehicle origin and the prior, metres.
+        Largest admissible difference between the plane's height at
+        ``pivot_xy`` and the prior, metres (:data:`MAX_OFFSET_M`); also the
+        anchor band of the anchor rule.
     inlier_threshold_m : float
         Distance to the plane that counts a point as floor, metres.
     min_floor_points : int
         Fewer inliers than this: the fit is not trusted and the prior plane is
         returned (the floor is not in view, e.g. hidden by a near obstacle, or
         the sensor is a planar lidar above it; the calibrated mount is then
-        the best knowledge of where the floor is).
+        the best knowledge of where the floor is). A plane above the prior
+        needs this many anchored inliers too.
     score_points : int
         Hypotheses are scored on a random subset of this many candidate
         points (keeps scoring O(iterations · score_points)).
@@ -187,19 +238,25 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
     Returns
     -------
     plane : (4,) float
-        ``(a, b, c, d)``, unit normal, ``c > 0``.
+        ``(a, b, c, d)``, unit normal, ``c > 0``, vehicle frame.
     n_inliers : int
         Points within ``inlier_threshold_m`` of the returned plane; 0 when the
         prior was used as the fallback.
     """
     if not math.isfinite(prior_height_m):
         raise ValueError(f"prior_height_m must be finite, got {prior_height_m!r}")
-    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    pivot = np.asarray(pivot_xy, dtype=float).reshape(2)
+    if not np.isfinite(pivot).all():
+        raise ValueError(f"pivot_xy must be finite, got {pivot_xy!r}")
+    # work about the pivot: there the plane's height is its offset
+    p = np.array(points, dtype=float).reshape(-1, 3)
+    p[:, :2] -= pivot
     max_tilt = np.deg2rad(max_tilt_deg)
     prior = prior_plane(prior_height_m)
+    thr = float(inlier_threshold_m)
     # Candidates: the band every admissible plane (plus threshold) lies in.
     band = band_mask(p, prior_height_m=prior_height_m, max_offset_m=max_offset_m,
-                     tan_tilt=np.tan(max_tilt), threshold_m=inlier_threshold_m)
+                     tan_tilt=np.tan(max_tilt), threshold_m=thr)
     cand = np.compress(band, p, axis=0)  # rows: ~6x faster than p[band]
     m = len(cand)
     if m < max(3, min_floor_points):
@@ -218,29 +275,50 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
 
     sample = cand if m <= score_points else cand[rng.integers(0, m, size=score_points)]
     h = sample @ hyp[:, :3].T + hyp[:, 3]                            # (s, k) heights
-    # The floor is the lowest surface: a plane with points well below it (a tilted
-    # slice through a table top, a wall's foot) is penalised by their number.
-    scores = _scores(h, float(inlier_threshold_m), np.empty(h.shape[1], np.int64))
+    z_prior = sample[:, 2] - prior_height_m
+    k = h.shape[1]
+    scores, anchored, raised = (np.empty(k, np.int64) for _ in range(3))
+    _scores(h, z_prior, thr, BELOW_FACTOR * thr, BELOW_WEIGHT, float(max_offset_m), scores,
+            anchored, raised)
+    need_sample = max(1, math.ceil(min_floor_points * len(sample) / m))
+    scores[(raised > 0) & (anchored < need_sample)] = np.iinfo(np.int64).min  # never the prior
     plane = hyp[np.argmax(scores)]
 
+    cand_prior = cand[:, 2] - prior_height_m
     for _ in range(2):  # least squares on the inliers, twice
-        inl = np.compress(np.abs(height_above(cand, plane)) < inlier_threshold_m, cand, axis=0)
+        inl = np.compress(np.abs(height_above(cand, plane)) < thr, cand, axis=0)
         if len(inl) < max(3, min_floor_points):
             break
         refined = _refine(inl)
-        if not _admissible(refined[None, :3], refined[3:], prior_height_m=prior_height_m,
-                           max_tilt_rad=max_tilt, max_offset_m=max_offset_m)[0]:
+        if not (_admissible(refined[None, :3], refined[3:], prior_height_m=prior_height_m,
+                            max_tilt_rad=max_tilt, max_offset_m=max_offset_m)[0]
+                and _anchor_ok(height_above(cand, refined), cand_prior, threshold_m=thr,
+                               anchor_m=max_offset_m, need=min_floor_points)):
             break
         plane = refined
-    n_inliers = int(np.count_nonzero(np.abs(height_above(cand, plane)) < inlier_threshold_m))
+    heights = height_above(cand, plane)
+    n_inliers = int(np.count_nonzero(np.abs(heights) < thr))
     if n_inliers < min_floor_points:
         return prior, 0
+    below = heights < -BELOW_FACTOR * thr
+    if _depth < PEEL_DEPTH and np.count_nonzero(below) >= min_floor_points:
+        # the floor is the lowest surface: a surface under the chosen plane wins
+        lower, n_lower = fit_floor(
+            np.compress(below, cand, axis=0), rng=rng, prior_height_m=prior_height_m,
+            iterations=iterations, max_tilt_deg=max_tilt_deg, max_offset_m=max_offset_m,
+            inlier_threshold_m=thr, min_floor_points=min_floor_points,
+            score_points=score_points, _depth=_depth + 1)
+        if n_lower and _is_surface(height_above(cand, lower), thr):
+            plane = lower
+            n_inliers = int(np.count_nonzero(np.abs(height_above(cand, plane)) < thr))
+    plane = plane.copy()
+    plane[3] -= plane[:2] @ pivot                                   # back to the vehicle frame
     return plane, n_inliers
 
 
 def remove_floor(cloud: PointCloud, *, margin_m: float = FLOOR_MARGIN_M,
                  prior_height_m: float = 0.0, rng: np.random.Generator, iterations: int = 64,
-                 max_tilt_deg: float = 5.0, max_offset_m: float = 0.10,
+                 max_tilt_deg: float = MAX_TILT_DEG, max_offset_m: float = MAX_OFFSET_M,
                  inlier_threshold_m: float = 0.02, min_floor_points: int = 50
                  ) -> tuple[PointCloud, np.ndarray]:
     """Remove the floor (and everything below it) from a point cloud.
@@ -252,7 +330,8 @@ def remove_floor(cloud: PointCloud, *, margin_m: float = FLOOR_MARGIN_M,
     margin_m : float
         Points up to this height above the fitted floor are removed, metres.
     prior_height_m, rng, iterations, max_tilt_deg, max_offset_m, inlier_threshold_m, min_floor_points
-        See :func:`fit_floor`; with too few floor points the prior plane
+        See :func:`fit_floor` (the offset is judged at the foot of
+        ``cloud.origin``); with too few floor points the prior plane
         ``z = prior_height_m`` is used.
 
     Returns
@@ -278,7 +357,7 @@ def remove_floor(cloud: PointCloud, *, margin_m: float = FLOOR_MARGIN_M,
     if margin_m < 0:
         raise ValueError(f"margin_m must be >= 0, got {margin_m!r}")
     plane, _ = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m,
-                         iterations=iterations, max_tilt_deg=max_tilt_deg,
+                         pivot_xy=np.asarray(cloud.origin, float)[:2], iterations=iterations, max_tilt_deg=max_tilt_deg,
                          max_offset_m=max_offset_m, inlier_threshold_m=inlier_threshold_m,
                          min_floor_points=min_floor_points)
     above = height_above(cloud.points, plane) > margin_m

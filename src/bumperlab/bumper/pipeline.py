@@ -170,7 +170,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         # a scan's points all lie in one plane: a low one is no floor
         plane, n_floor = prior_plane(prior_height_m), 0
     else:
-        plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m)
+        plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m,
+                                   pivot_xy=origin[:2])   # the offset is judged at its foot
     # one pass of heights above the floor for the removal, the below-floor
     # test and the levelled cloud (as remove_floor and level_points give them)
     height = height_above(cloud.points, plane)

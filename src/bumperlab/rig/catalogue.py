@@ -90,6 +90,12 @@ see, the lidar ground truth gets the rig's yaw from the strip alone. Every
 case of a standard, one per trial, is
 :func:`bumperlab.rig.standards.compliance_placements`.
 
+The pallet (``pallet``) is a EUR pallet, 1200 x 800 x 144 mm
+(:mod:`bumperlab.rig.pallet`), lying across the path: its 1200 mm side along
+y, its front edge in the rig's front plane, centred on the rig's origin; the
+reflector stands on the same post, 0.3 m left of it. It is the low, wide
+obstacle that a floor fit must not take for the floor.
+
 Surfaces: every item has the ``surface`` asked for (black | grey | white),
 except A, which is glossy black when the rig is black (Paper III's lying
 cylinder was glossy), B56.5's cylinders (always black: reflectance < 6 %), the
@@ -108,12 +114,13 @@ from bumperlab.geometry import make_pose, rot_z
 from bumperlab.rig._checks import check_finite, check_surface
 from bumperlab.rig.catenary import catenary_path
 from bumperlab.rig.items import Rig, RigItem
+from bumperlab.rig.pallet import PALLET_SIZE_M, pallet_parts
 from bumperlab.rig.primitives import Box, Tube, pose_tuple
 from bumperlab.rig.standards import (DEFAULT_PATH_WIDTH_M, FLAT_TARGET, LYING_HUMAN,
                                      STANDARDS, STANDING_HUMAN, scene_placements)
 
 #: Every model :func:`build_rig` knows ("none" = an empty scene).
-MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none")
+MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none")
 
 #: Height of the 2D lidar's scan plane above the floor (SPEC §1), metres.
 LIDAR_HEIGHT_M = 0.2
@@ -173,6 +180,11 @@ LAYOUT_NOTES = {
         "frame": "the paper4 portal (Paper III's 25 mm wooden frame)",
         "reflector": "as paper4 (added so the lidar ground truth works)",
         "mount": "as paper4",
+    },
+    "pallet": {
+        "pallet": "lying on the floor across the path (1200 mm along y), front edge at x 0",
+        "reflector": "on a post 0.3 m left of the pallet, centre 0.20 m high",
+        "mount": "a 25 mm post on a 200 x 200 mm foot plate, behind the strip",
     },
 }
 
@@ -335,7 +347,21 @@ def _standard_items(model: str, surface: str, path_width_m: float) -> tuple[list
     """The standard's cases in rows, plus the reflector on its stand (rig frame)."""
     cases = scene_placements(model, distance_m=0.0, path_width_m=path_width_m,
                              surface=surface, row_gap_m=ITEM_CLEARANCE_M)
-    y_max = max(float(c.bounds()[1, 1]) for c in cases)
+    stand, offset = _reflector_on_stand(max(float(c.bounds()[1, 1]) for c in cases))
+    return cases + stand, offset
+
+
+def _pallet_items(surface: str) -> tuple[list[RigItem], tuple]:
+    """The EUR pallet lying across the path, plus the reflector on its stand."""
+    pallet = RigItem("pallet", "EUR pallet (EN 13698-1) lying across the path",
+                     tuple(pallet_parts()), surface=surface)
+    stand, offset = _reflector_on_stand(PALLET_SIZE_M[1] / 2)
+    return [pallet] + stand, offset
+
+
+def _reflector_on_stand(y_max: float) -> tuple[list[RigItem], tuple]:
+    """The reflector on its post, 0.3 m left of ``y_max`` (rig frame), for the
+    rigs without a frame; returns the items and the reflector's offset."""
     t, wy, hz = REFLECTOR_SIZE_M
     y_ref = y_max + ITEM_CLEARANCE_M + wy / 2
     reflector, offset = _reflector(y_ref)
@@ -344,7 +370,7 @@ def _standard_items(model: str, surface: str, path_width_m: float) -> tuple[list
         _box((t + BAR_M / 2, y_ref, post_top / 2), (BAR_M, BAR_M, post_top)),
         _box((t + 0.1, y_ref, 0.005), (0.2, 0.2, 0.01)),
     ), surface="frame", evaluated=False)
-    return cases + [stand, reflector], offset
+    return [stand, reflector], offset
 
 
 def build_rig(model: str, *, distance_m: float, lateral_m: float = 0.0, yaw_rad: float = 0.0,
@@ -354,7 +380,7 @@ def build_rig(model: str, *, distance_m: float, lateral_m: float = 0.0, yaw_rad:
 
     Parameters
     ----------
-    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "none"}
+    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none"}
     distance_m : float
         Sensor origin (world x = 0) to the rig's front plane, metres, >= 0.
     lateral_m : float
@@ -400,6 +426,8 @@ def build_rig(model: str, *, distance_m: float, lateral_m: float = 0.0, yaw_rad:
         return None
     if model in STANDARDS:
         items, offset = _standard_items(model, surface, width)
+    elif model == "pallet":
+        items, offset = _pallet_items(surface)
     else:
         frame_items, offset = _paper_frame()
         tests = _paper4_items(surface) if model == "paper4" else _paper3_items(surface)

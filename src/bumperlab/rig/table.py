@@ -22,21 +22,26 @@ from bumperlab.rig.standards import FLAT_TARGET, STANDARDS
 #: Table columns: every model that places a rig.
 COLUMNS = tuple(m for m in MODELS if m != "none")
 
-#: Table rows: (row label, kind, paper4 items, paper3 items, standard piece name).
+#: Table rows: (row label, kind, paper4 items, paper3 items, standard piece
+#: name, pallet items).
 _ROWS = (
-    ("lying human", "human-shaped", ("A",), ("A",), "lying"),
-    ("standing human", "human-shaped", ("B",), ("B",), "standing"),
-    ("flat target 500 x 100 mm (NIST)", "machinery-shaped", ("C",), (), "flat"),
-    ("machinery plate 500 x 500 mm", "machinery-shaped", (), (), "plate"),
-    ("ladder (slanting bar)", "thin structure", ("D",), ("D",), None),
-    ("forks on a forklift", "thin structure", ("E",), ("E",), None),
-    ("hanging cable", "thin structure", ("F",), ("F",), None),
-    ("vertical bars", "thin structure", ("G", "H"), (), None),
-    ("horizontal bar", "thin structure", ("I",), (), None),
-    ("thin cable at the laser's height", "thin structure", ("J",), (), None),
-    ("frame", "apparatus", ("frame",), ("frame",), None),
-    ("reflector (lidar ground truth)", "apparatus", ("reflector",), ("reflector",), None),
+    ("lying human", "human-shaped", ("A",), ("A",), "lying", ()),
+    ("standing human", "human-shaped", ("B",), ("B",), "standing", ()),
+    ("flat target 500 x 100 mm (NIST)", "machinery-shaped", ("C",), (), "flat", ()),
+    ("machinery plate 500 x 500 mm", "machinery-shaped", (), (), "plate", ()),
+    ("EUR pallet 1200 x 800 x 144 mm", "low wide obstacle", (), (), None, ("pallet",)),
+    ("ladder (slanting bar)", "thin structure", ("D",), ("D",), None, ()),
+    ("forks on a forklift", "thin structure", ("E",), ("E",), None, ()),
+    ("hanging cable", "thin structure", ("F",), ("F",), None, ()),
+    ("vertical bars", "thin structure", ("G", "H"), (), None, ()),
+    ("horizontal bar", "thin structure", ("I",), (), None, ()),
+    ("thin cable at the laser's height", "thin structure", ("J",), (), None, ()),
+    ("frame", "apparatus", ("frame",), ("frame",), None, ()),
+    ("reflector (lidar ground truth)", "apparatus", ("reflector",), ("reflector",), None,
+     ("reflector",)),
 )
+#: The rigs whose cells are read off their built items (the others are standards).
+_BUILT = ("paper4", "paper3", "pallet")
 
 
 def _mm(v: float) -> int:
@@ -88,6 +93,9 @@ def _dims_text(item) -> str:
     frame's bars counted)."""
     texts = [_part_text(p) for p in item.parts]
     unique = list(dict.fromkeys(texts))
+    if len(unique) > 3:             # a built-up piece (the pallet): its overall size
+        lo, hi = item.bounds()
+        return " x ".join(str(_mm(v)) for v in hi - lo) + f" mm overall, {len(texts)} boxes"
     sections = {t.split(" mm bar")[0] for t in texts if " mm bar" in t}
     if len(texts) > 3 and len(sections) == 1 and all(" mm bar" in t for t in texts):
         return f"{len(texts)} bars of {sections.pop()} mm"
@@ -160,24 +168,26 @@ def rig_table() -> list[dict]:
         rig or standard has, with dimensions and placement; ``"-"`` for
         nothing).
     """
-    paper = {m: {it.name: it for it in build_rig(m, distance_m=0.0).items}
-             for m in ("paper4", "paper3")}
+    paper = {m: {it.name: it for it in build_rig(m, distance_m=0.0).items} for m in _BUILT}
     rows = []
-    for label, kind, p4, p3, piece in _ROWS:
+    for label, kind, p4, p3, piece, pallet in _ROWS:
         row = {"item": label, "kind": kind,
                "paper4": _paper_cell(paper["paper4"], "paper4", p4),
                "paper3": _paper_cell(paper["paper3"], "paper3", p3)}
         for model in STANDARDS:
             row[model] = _standard_cell(model, piece)
+        row["pallet"] = _paper_cell(paper["pallet"], "pallet", pallet)
         rows.append(row)
     proposal = "black, non-reflective (surface class of the rig)"
     rule_rows = [
         ("colour & material", {"paper4": proposal, "paper3": proposal,
-                               **{m: s.colour for m, s in STANDARDS.items()}}),
+                               **{m: s.colour for m, s in STANDARDS.items()},
+                               "pallet": "surface class of the rig"}),
         ("static / dynamic", {m: "static" for m in COLUMNS}),
         ("test cases", {"paper4": "one apparatus tests all items at the same time",
                         "paper3": "one apparatus tests all items at the same time",
-                        **{m: s.test_cases for m, s in STANDARDS.items()}}),
+                        **{m: s.test_cases for m, s in STANDARDS.items()},
+                        "pallet": "one pallet lying across the path (the floor fit's test)"}),
     ]
     for label, cells in rule_rows:
         rows.append({"item": label, "kind": "rule", **{m: cells[m] for m in COLUMNS}})
@@ -242,6 +252,9 @@ def describe(model: str) -> str:
                 f"colour & material: {s.colour}", f"test cases: {s.test_cases}",
                 "one scene: one row per piece, the lowest in front, 0.3 m clear between rows; "
                 "centres in the rig frame (x depth, y left), metres:"]
+    elif model == "pallet":
+        head = [f"{model}: EUR pallet (EN 13698-1) lying across the path, the floor fit's "
+                "test piece; rig frame x (depth) y (left) z (up), metres"]
     else:
         head = [f"{model}: test apparatus, rig frame x (depth) y (left) z (up), metres"]
     body = []
