@@ -188,7 +188,8 @@ def test_separation_check_can_fail(rc):
                                                                         abs=2e-3)
 
 
-@pytest.mark.parametrize("model", ["paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4"])
+@pytest.mark.parametrize("model", ["paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4",
+                                   "pallet"])
 def test_front_plane_lies_at_distance_m(model):
     rig = build_rig(model, distance_m=4.2)
     fronts = [it.bounds()[0, 0] for it in rig.items]

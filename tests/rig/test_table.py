@@ -12,7 +12,7 @@ def _row(label):
 
 def test_every_row_has_every_model_column():
     rows = rig_table()
-    assert COLUMNS == ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4")
+    assert COLUMNS == ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet")
     assert len(rows) >= 12
     for row in rows:
         assert set(row) == {"item", "kind", *COLUMNS}
@@ -47,7 +47,7 @@ def test_format_rig_table_is_aligned_plain_text():
     lines = text.splitlines()
     assert lines[0].split(" | ") == ["item".ljust(20)] + [c.ljust(20) for c in COLUMNS[:-1]] \
         + [COLUMNS[-1]]
-    assert all(len(line) <= 6 * 20 + 5 * 3 for line in lines)
+    assert all(len(line) <= 7 * 20 + 6 * 3 for line in lines)
     assert "Ø200 x 600 mm" in text and "machinery plate" in text
     with pytest.raises(InputError):
         format_rig_table(width=3)

@@ -1,15 +1,37 @@
 """Ground-plane removal ("the final system needs ground plane removal", Paper III).
 
-The floor is fitted by RANSAC seeded by the mount geometry: in the vehicle
-frame the floor is expected at ``z = prior_height_m`` and near-horizontal, so
-only planes within ``max_tilt_deg`` of horizontal whose height under the
-vehicle origin is within ``max_offset_m`` of the prior are admissible. A wall
-(vertical) or a box top (too high) can therefore never be taken as the floor,
-however many points it has. The best admissible plane is refined by least
-squares (total least squares, SVD) on its inliers. A hypothesis scores its
-inliers minus the points more than three inlier thresholds below it: the floor is
-the lowest surface in view, so a plane that slices through a raised surface
-(and leaves the real floor and half of that surface under it) loses.
+The floor is fitted by RANSAC held to the mount's prior: in the vehicle frame
+the floor is expected at ``z = prior_height_m`` and horizontal, and the
+calibration's tolerance bounds how far it may lie from there. A plane is
+admissible only if its height at the sensor's foot (the vehicle-frame x, y
+of the sensor's origin, ``pivot_xy``) is within :data:`MAX_OFFSET_M` of the
+prior and its tilt within :data:`MAX_TILT_DEG`. The offset is judged at the
+foot because a tilt of the sensor (its calibration drifting, the truck
+pitching under load) turns the floor it sees about that point: there, only
+the mount's height (tyres wearing and deflecting, the floor under the wheels)
+moves it. The numbers come from that physics (decision 003): a wall, a box
+top or a pallet's deck 6 cm up is never admissible as a level floor.
+
+Within the tolerance a tilted plane can still pass through a low plate's top
+a few metres ahead, and the plate may hold more points than the floor; three
+rules keep such a plane from being the floor:
+
+- the floor is the lowest surface: a hypothesis scores its inliers minus
+  :data:`BELOW_WEIGHT` for every point more than :data:`BELOW_FACTOR`
+  inlier thresholds below it;
+- a surface under the chosen plane wins: when at least ``min_floor_points``
+  points lie that far below it, the fit is run on them (up to
+  :data:`PEEL_DEPTH` times), and a plane found there that is a surface of its
+  own (not the lower tail of a noisy one) is the floor;
+- a plane that rises above the prior by more than the height tolerance at
+  one of its inliers must also hold ``min_floor_points`` inliers where it
+  lies within that tolerance of the prior (it is seen where it meets the
+  floor the mount expects); a deck seen on its own, over a floor too plain to
+  give points, is no floor.
+
+The best plane is refined by least squares (total least squares, SVD) on its
+inliers, as long as the refined plane keeps to the same rules. With fewer than
+``min_floor_points`` inliers the prior itself is the floor.
 
 A plane is ``(a, b, c, d)`` with a unit normal ``(a, b, c)``, ``c > 0`` (up),
 so ``a·x + b·y + c·z + d`` is the signed height of a point above it.
