@@ -49,7 +49,8 @@ def synthetic() -> None:
         for sigma in (0.01, 0.02):
             clear = []
             for seed in range(60):
-                off, tilt = rng.uniform(-lim_off, lim_off), np.tan(np.radians(rng.uniform(0, lim_tilt)))
+                off = rng.uniform(-lim_off, lim_off)
+                tilt = np.tan(np.radians(rng.uniform(0, lim_tilt)))
                 az = rng.uniform(0, 2 * np.pi)
                 r = np.random.default_rng(seed)
                 f = np.column_stack([r.uniform(1.3, 12, 4000), r.uniform(-3, 3, 4000),

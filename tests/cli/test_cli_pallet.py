@@ -1,4 +1,4 @@
-"""Done-when check of issue 12 item 5: a EUR pallet across the path at 3 m → STOP, through the CLI."""
+"""Done-when check of issue 12 item 5: a EUR pallet across the path at 3 m → STOP (CLI)."""
 
 import json
 import subprocess

@@ -271,8 +271,10 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
     if not np.isfinite(pivot).all():
         raise ValueError(f"pivot_xy must be finite, got {pivot_xy!r}")
     # work about the pivot: there the plane's height is its offset
-    p = np.array(points, dtype=float).reshape(-1, 3)
-    p[:, :2] -= pivot
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    if pivot.any():
+        p = p.copy()
+        p[:, :2] -= pivot
     max_tilt = np.deg2rad(max_tilt_deg)
     prior = prior_plane(prior_height_m)
     thr = float(inlier_threshold_m)
@@ -379,7 +381,8 @@ def remove_floor(cloud: PointCloud, *, margin_m: float = FLOOR_MARGIN_M,
     if margin_m < 0:
         raise ValueError(f"margin_m must be >= 0, got {margin_m!r}")
     plane, _ = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m,
-                         pivot_xy=np.asarray(cloud.origin, float)[:2], iterations=iterations, max_tilt_deg=max_tilt_deg,
+                         pivot_xy=np.asarray(cloud.origin, float)[:2], iterations=iterations,
+                         max_tilt_deg=max_tilt_deg,
                          max_offset_m=max_offset_m, inlier_threshold_m=inlier_threshold_m,
                          min_floor_points=min_floor_points)
     above = height_above(cloud.points, plane) > margin_m
