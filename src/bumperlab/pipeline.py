@@ -93,6 +93,13 @@ def build(scenario: Scenario) -> SimulatedScene:
     rig = build_rig(r.model, distance_m=r.distance_m, lateral_m=r.lateral_m,
                     yaw_rad=float(np.deg2rad(r.yaw_deg)), surface=r.surface,
                     path_width_m=scenario.vehicle.width_m + 0.5)
+    drop = scenario.environment.drop_off_m
+    if drop is not None and rig is not None:
+        far = max(float(item.bounds()[1][0]) for item in rig.items)
+        if far > drop:
+            raise InputError(f"rig: the {r.model} rig reaches to x = {far:.2f} m, beyond "
+                             f"environment.drop_off_m ({drop:g} m): it must stand on the floor "
+                             "before the edge")
     scene = build_scene(scenario.environment, rig)
     sensors = {scenario.sensor_name(i): make_sensor(scenario.sensor_name(i), cfg)
                for i, cfg in enumerate(scenario.sensors)}

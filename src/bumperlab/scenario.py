@@ -96,6 +96,11 @@ def _resolution(min_px: int):
     return Annotated[tuple[side, side], BeforeValidator(_list_as_tuple)]
 
 
+#: Farthest ``environment.drop_off_m``, metres: every preset's floor reaches
+#: beyond it (the workshop's ends at 12 m).
+DROP_OFF_MAX_M = 10.0
+
+
 class Environment(_Strict):
     """The ``environment`` block: the room around the rig
     (:func:`bumperlab.world.environments.build_environment`).
@@ -109,6 +114,10 @@ class Environment(_Strict):
         Factor on every lamp and the ambient light, in (0, 10].
     daylight : bool
         Sunlight through windows (visible and near-infrared ambient).
+    drop_off_m : float, optional
+        The floor ends at this x (a loading-dock edge, a 1.2 m drop beyond),
+        metres, in (0, :data:`DROP_OFF_MAX_M`] (see
+        :mod:`bumperlab.world.drop_off`); None: no edge.
     """
 
     preset: Literal["corridor", "workshop", "basement", "open-hall"] = "workshop"
@@ -116,6 +125,7 @@ class Environment(_Strict):
     floor_texture: Literal["concrete", "tiles", "plain"] | None = None
     illumination: Annotated[float, Field(gt=0, le=10)] = 1.0
     daylight: bool = False
+    drop_off_m: Annotated[float, Field(gt=0, le=DROP_OFF_MAX_M)] | None = None
 
 
 class RigPlacement(_Strict):

@@ -9,6 +9,7 @@ import numpy as np
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
+from bumperlab.bumper.floor_gap import floor_gap
 from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults, coverage_faults,
                                       frame_image_faults, point_faults)
 from bumperlab.bumper.stopping import from_vehicle
@@ -50,6 +51,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
        and the detection volume (:class:`DetectionVolume`), tested on the
        obstacle points' heights above the fitted floor.
     4. Clusters and the decision (:func:`~bumperlab.bumper.decision.decide`).
+    5. Missing floor in the path (a drop-off, :func:`~bumperlab.bumper.floor_gap.floor_gap`):
+       STOP in the stop zone, else at least SLOW.
 
     Parameters
     ----------
@@ -176,6 +179,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     height = height_above(cloud.points, plane)
     above = height > floor_margin_m
     obstacles = PointCloud(np.compress(above, cloud.points, axis=0), origin)
+    # missing floor in the path (a drop-off): rays through the floor plane;
+    # it also explains the points below the floor that the next rule judges
+    gap = None if planar else floor_gap(cloud.points, height, origin, plane, volume)
+    if gap is not None and gap.decision is Decision.STOP:
+        return gap, obstacles
     # the floor is the lowest surface in view: most of the points well below
     # the fitted plane (or, with no floor found, below the expected one), and
     # more than on it, is a floor that is not where the mount says
@@ -197,6 +205,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                   f"of the stop zone (x = {volume.stop_end_x_m:.2f} m, "
                                   f"S = {volume.stop_length_m:.2f} m): it cannot vouch for a "
                                   "clear path")
+    if decision.decision is Decision.CLEAR and gap is not None:
+        decision = gap                 # a drop-off in the slow zone
     if decision.decision is Decision.CLEAR and planar:
         reason = _scan_plane_reason(volume, crossing, prior_height_m)
         if reason:

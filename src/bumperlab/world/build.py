@@ -46,6 +46,7 @@ def build_scene(environment: Environment | None, rig=None) -> Scene:
     env = Environment() if environment is None else environment
     parts = build_environment(env.preset, wall_texture=env.wall_texture,
                               floor_texture=env.floor_texture,
-                              illumination=env.illumination, daylight=env.daylight)
+                              illumination=env.illumination, daylight=env.daylight,
+                              drop_off_m=env.drop_off_m)
     return Scene.from_objects(list(parts.objects) + rig_objects(rig), lights=parts.lights,
                               ambient=parts.ambient, ambient_ir=parts.ambient_ir)

@@ -40,6 +40,7 @@ import numpy as np
 import trimesh
 
 from bumperlab.rig.primitives import Cylinder
+from bumperlab.world.drop_off import apply_drop_off
 from bumperlab.world.materials import environment_material, floor_material, wall_material
 from bumperlab.world.scene import PointLight, SceneObject
 
@@ -297,7 +298,8 @@ _BUILDERS = {"corridor": _corridor, "workshop": _workshop, "basement": _basement
 
 def build_environment(preset: str, *, wall_texture: str | None = None,
                       floor_texture: str | None = None, illumination: float = 1.0,
-                      daylight: bool = False) -> EnvironmentParts:
+                      daylight: bool = False, drop_off_m: float | None = None
+                      ) -> EnvironmentParts:
     """The background of a scene: room, furniture, lamps and ambient light.
 
     Parameters
@@ -314,6 +316,9 @@ def build_environment(preset: str, *, wall_texture: str | None = None,
     daylight : bool
         Add sunlight through windows (:data:`DAYLIGHT_AMBIENT`,
         :data:`DAYLIGHT_AMBIENT_IR`).
+    drop_off_m : float, optional
+        The floor ends at this x, metres, a lower ground 1.2 m below beyond
+        (:func:`bumperlab.world.drop_off.apply_drop_off`); None: no edge.
 
     Returns
     -------
@@ -333,6 +338,8 @@ def build_environment(preset: str, *, wall_texture: str | None = None,
     mirror = {"corridor": 0.03, "open-hall": 0.015}.get(preset, 0.0)
     floor = floor_material(floor_texture, mirror=mirror)
     objects, lights, ambient, ambient_ir = _BUILDERS[preset](walls, floor)
+    if drop_off_m is not None:
+        objects = apply_drop_off(objects, floor=floor, walls=walls, drop_off_m=drop_off_m)
     lights = [PointLight(lp.position, lp.intensity * illumination) for lp in lights]
     ambient *= illumination
     ambient_ir *= illumination

@@ -1,0 +1,119 @@
+"""Drop-offs: missing floor in the path (bumperlab.bumper.floor_gap) on synthetic clouds."""
+
+import numpy as np
+import pytest
+
+from bumperlab.bumper.decision import Decision
+from bumperlab.bumper.floor import prior_plane
+from bumperlab.bumper.floor_gap import floor_crossings, floor_gap
+from bumperlab.bumper.volume import DetectionVolume
+from bumperlab.geometry import PointCloud
+from bumperlab.scenario import Vehicle
+
+#: A camera 0.9 m above the floor at the front, as the trinocular rig's Left camera.
+ORIGIN = np.array([0.0, 0.0, 0.9])
+#: The trinocular sensor's nominal timing (bumperlab.pipeline.NOMINAL_TIMING).
+LATENCY_S, RATE_HZ = 0.05, 30.0
+
+
+def _decide(points, seed=0):
+    from bumperlab.bumper import bumper_decision
+
+    return bumper_decision(PointCloud(np.asarray(points, float), ORIGIN), Vehicle(),
+                           detector_latency_s=LATENCY_S, frame_rate_hz=RATE_HZ,
+                           rng=np.random.default_rng(seed))[0]
+
+
+def _floor(rng, n, x, y=(-1.2, 1.2), sigma=0.005):
+    return np.column_stack([rng.uniform(*x, n), rng.uniform(*y, n), rng.normal(0.0, sigma, n)])
+
+
+def _beyond_edge(rng, n, *, edge_x, far_x, depth=1.2, y=(-1.2, 1.2)):
+    """What a camera at ORIGIN sees past a dock edge: the lower ground ``depth``
+    below, on rays that cross the floor plane between ``edge_x`` and ``far_x``."""
+    crossing = np.column_stack([rng.uniform(edge_x, far_x, n), rng.uniform(*y, n), np.zeros(n)])
+    t = (ORIGIN[2] + depth) / ORIGIN[2]           # from the origin, past the crossing
+    return ORIGIN + t * (crossing - ORIGIN)
+
+
+def test_a_drop_at_3_m_stops_the_default_vehicle():
+    """The floor seen from 1.9 m to the edge at 3 m, the lower ground 1.2 m
+    down beyond it (seen at 7-10 m, what a 10 m stereo range leaves): STOP,
+    the reason names the drop-off near 3 m. On baafd19 this was CLEAR (the
+    400 low points, fewer than the floor's, were dropped as reflections)."""
+    rng = np.random.default_rng(1)
+    pts = np.vstack([_floor(rng, 2000, (1.9, 3.0)), _beyond_edge(rng, 400, edge_x=3.0,
+                                                                   far_x=4.3)])
+    d = _decide(pts)
+    assert d.decision is Decision.STOP
+    assert "drop-off at x ≈ 3.0" in d.reason and "stop zone" in d.reason
+    assert d.nearest_obstacle_m == pytest.approx(3.0, abs=0.1)
+
+
+def test_a_drop_in_the_slow_zone_slows():
+    """The edge at 8 m: beyond the stop zone (6.31 m), in the slow zone: SLOW."""
+    rng = np.random.default_rng(2)
+    pts = np.vstack([_floor(rng, 4000, (1.9, 8.0)), _beyond_edge(rng, 300, edge_x=8.0,
+                                                                   far_x=9.0)])
+    d = _decide(pts)
+    assert d.decision is Decision.SLOW
+    assert "drop-off at x ≈ 8.0" in d.reason and "slow zone" in d.reason
+
+
+def test_mirror_images_of_a_ceiling_are_no_drop():
+    """A glossy floor seen only near the truck (little texture) mirrors the
+    ceiling (2.8 m, above the truck): the images lie 2.8 m below the floor, on
+    rays crossing it all over the path, with no floor point seen there. Each
+    has its mirror position in the cloud (the ceiling): no drop, CLEAR."""
+    rng = np.random.default_rng(3)
+    ceiling = np.column_stack([rng.uniform(4.0, 10.0, 1500), rng.uniform(-1.2, 1.2, 1500),
+                               np.full(1500, 2.8)])
+    image = ceiling * [1.0, 1.0, -1.0] + rng.normal(0.0, 0.02, ceiling.shape)
+    pts = np.vstack([_floor(rng, 500, (1.9, 2.5)), ceiling, image])
+    assert _decide(pts).decision is Decision.CLEAR
+    # the same images without the ceiling seen: they are evidence of a hole
+    assert _decide(np.vstack([_floor(rng, 500, (1.9, 2.5)), image])).decision is Decision.STOP
+
+
+def test_reflections_over_a_seen_floor_are_no_drop():
+    """Low points whose own mirror position was not matched (lamps, a plain
+    ceiling) but over a floor that is seen where their rays cross it (the
+    corridor's tiles): no drop."""
+    rng = np.random.default_rng(4)
+    image = _beyond_edge(rng, 600, edge_x=2.0, far_x=3.5, depth=2.7)
+    pts = np.vstack([_floor(rng, 6000, (1.9, 6.0)), image])
+    assert _decide(pts).decision is Decision.CLEAR
+
+
+def test_no_floor_points_on_a_plain_floor_is_no_drop():
+    """Stereo on a plain floor: no floor point in the path at all, only the
+    walls beside it and a far wall across it. No evidence of a hole: CLEAR."""
+    rng = np.random.default_rng(5)
+    walls = np.column_stack([rng.uniform(2.0, 12.0, 3000), rng.choice([-1.45, 1.45], 3000),
+                             rng.uniform(0.0, 2.8, 3000)])
+    far = np.column_stack([np.full(1000, 14.0), rng.uniform(-1.4, 1.4, 1000),
+                           rng.uniform(0.0, 2.8, 1000)])
+    assert _decide(np.vstack([walls, far])).decision is Decision.CLEAR
+
+
+def test_scattered_mismatches_below_the_floor_are_no_drop():
+    """40 points scattered below the floor (stereo mismatches) in one strip of
+    the path: neither enough nor across the path."""
+    rng = np.random.default_rng(6)
+    low = np.column_stack([rng.uniform(5.0, 9.0, 40), rng.uniform(0.0, 0.2, 40),
+                           rng.uniform(-1.5, -0.4, 40)])
+    assert _decide(np.vstack([_floor(rng, 2000, (1.9, 3.5)), low])).decision is Decision.CLEAR
+
+
+def test_floor_crossings_lie_where_the_rays_pass_the_floor():
+    pts = np.array([[7.0, 0.7, -1.2], [5.0, 0.0, 0.0], [4.0, 0.0, 1.0]])
+    c = floor_crossings(pts, pts[:, 2], ORIGIN, prior_plane(0.0))
+    np.testing.assert_allclose(c, [[3.0, 0.3, 0.0]], atol=1e-12)
+
+
+def test_no_gap_without_an_origin_above_the_floor():
+    vol = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0, stop_length_m=6.0)
+    rng = np.random.default_rng(7)
+    low = _beyond_edge(rng, 300, edge_x=3.0, far_x=4.3)
+    assert floor_gap(low, low[:, 2], np.array([0.0, 0.0, -0.5]), prior_plane(0.0), vol) is None
+    assert floor_gap(low, low[:, 2], ORIGIN, prior_plane(0.0), vol).decision is Decision.STOP
