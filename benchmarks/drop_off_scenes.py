@@ -4,8 +4,9 @@ sensor's cloud, so the floor-gap rule can be judged without rendering again.
     PYTHONPATH=src python benchmarks/drop_off_scenes.py OUT_DIR [GROUP ...]
 
 Groups: ``empty`` (the 12 empty scenes: 4 presets x seeds 0-2, trinocular),
-``demo`` (the demo's 9), ``tune`` (a drop at 3 m in every preset, seed 0:
-the scenes the thresholds were chosen on), ``verify`` (drops at 2.5-6 m, other seeds and floor textures; looked at once,
+``demo`` (the demo's 9), ``tune`` (a drop at 3 m in every preset, and the
+empty presets, with all three sensors, seed 0: the scenes the thresholds were
+chosen on), ``verify`` (drops at 2.5-6 m, other seeds and floor textures; looked at once,
 while the first version of the rule was tried), ``verify2`` (other drops and
 seeds, and empty scenes with all three sensors: run after the numbers were
 fixed, never used to choose them).
@@ -43,7 +44,8 @@ def groups():
         "empty": [_sc(f"empty-{p}-{s}", s, p, [{"kind": "trinocular"}])
                   for p in PRESETS for s in range(3)],
         "demo": demo_scenarios(),
-        "tune": [_sc(f"tune-{p}-3m", 0, p, ALL, 3.0) for p in PRESETS],
+        "tune": [_sc(f"tune-{p}-3m", 0, p, ALL, 3.0) for p in PRESETS]
+        + [_sc(f"tune-empty-{p}", 0, p, ALL) for p in PRESETS],
         "verify": [_sc(f"verify-{p}-{d:g}m-s{s}", s, p, ALL, d, **env)
                    for p, d, s, env in (("corridor", 4.5, 1, {}), ("workshop", 2.5, 2, {}),
                                         ("basement", 6.0, 1, {}), ("open-hall", 4.5, 2, {}),

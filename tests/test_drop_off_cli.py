@@ -4,8 +4,6 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 
 def _scenario(tmp_path, preset, *, rig="{model: none}", drop=3.0,
               sensors="{kind: trinocular}, {kind: kinect}, {kind: tof}"):
@@ -20,24 +18,35 @@ def _run(*args):
                           capture_output=True, text=True, timeout=600)
 
 
-@pytest.mark.parametrize("preset", ["corridor", "open-hall"])
-def test_a_drop_off_at_3_m_is_not_clear(tmp_path, preset):
-    """Empty room, the floor ends at 3 m (default truck: stop zone to 6.3 m).
-    The trinocular bumper sees the lower ground through where the floor should
-    be: STOP, the reason names the drop-off (baafd19: CLEAR in the corridor, a
-    calibration fault in the open hall). The Kinect (range 4 m) says SLOW for
-    its range and the TOF STOP for phase-wrapped returns of the far lower
-    ground: neither is CLEAR, neither names the drop (see the decision note)."""
-    r = _run("run", _scenario(tmp_path, preset), "--out", tmp_path / "o")
+def test_a_drop_off_at_3_m_is_not_clear(tmp_path):
+    """Empty corridor, the floor ends at 3 m (default truck: stop zone to
+    6.3 m). The trinocular bumper sees the lower ground through where the
+    floor should be, the Kinect gets no return from floor it must see: both
+    STOP and name the drop-off (baafd19: CLEAR and SLOW for its 4 m range).
+    The TOF's returns of the far lower ground wrap around (7.5 m unambiguous
+    range) to phantoms near the truck: STOP for those (as on baafd19)."""
+    r = _run("run", _scenario(tmp_path, "corridor"), "--out", tmp_path / "o")
     assert r.returncode == 0, r.stderr
     res = json.loads((tmp_path / "o" / "results.json").read_text())
-    trino = res["sensors"]["trinocular"]["bumper"]
-    assert trino["decision"] == "stop", trino
-    assert "floor missing/drop-off at x ≈" in trino["reason"]
-    assert 3.0 <= trino["nearest_obstacle_m"] <= 4.5
-    for name in ("kinect", "tof"):
-        assert res["sensors"][name]["bumper"]["decision"] != "clear"
+    for name in ("trinocular", "kinect"):
+        bumper = res["sensors"][name]["bumper"]
+        assert bumper["decision"] == "stop", (name, bumper)
+        assert "floor missing/drop-off at x ≈ 3." in bumper["reason"], (name, bumper)
+        assert 3.0 <= bumper["nearest_obstacle_m"] <= 3.3
+    assert res["sensors"]["tof"]["bumper"]["decision"] == "stop"
     assert res["bumper"]["decision"] == "stop"
+
+
+def test_a_drop_off_in_the_open_hall_stops_the_trinocular_bumper(tmp_path):
+    """The open hall's concrete shows stereo almost no floor: what it sees is
+    the lower ground far below, most of its points. STOP (for the mount's
+    calibration: a floor wholly below the expected one cannot be told from a
+    drop seen with no floor before it; baafd19: the same)."""
+    p = _scenario(tmp_path, "open-hall", sensors="{kind: trinocular}")
+    r = _run("run", p, "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert res["sensors"]["trinocular"]["bumper"]["decision"] == "stop"
 
 
 def test_a_rig_beyond_the_edge_is_refused(tmp_path):

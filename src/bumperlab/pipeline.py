@@ -172,7 +172,7 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
         min_cluster_extent_m=0.0 if isinstance(cap, ScanCapture) else MIN_CLUSTER_EXTENT_M,
         min_points=0 if isinstance(cap, ScanCapture) else MIN_3D_POINTS,
         sensor_range_m=out.sensor.max_range_m, in_view=out.sensor.in_view,
-        scan_plane=out.sensor.scan_plane)
+        scan_plane=out.sensor.scan_plane, dense=isinstance(cap, DepthCapture))
     out.timing_ms["detect"] = (time.perf_counter() - t0) * 1e3
 
 

@@ -117,3 +117,46 @@ def test_no_gap_without_an_origin_above_the_floor():
     low = _beyond_edge(rng, 300, edge_x=3.0, far_x=4.3)
     assert floor_gap(low, low[:, 2], np.array([0.0, 0.0, -0.5]), prior_plane(0.0), vol) is None
     assert floor_gap(low, low[:, 2], ORIGIN, prior_plane(0.0), vol).decision is Decision.STOP
+
+
+def _in_view(points):
+    """A depth camera at ORIGIN that sees the floor from 2.2 m on (below: out of its view)."""
+    p = np.asarray(points, float)
+    return (p[:, 0] >= 2.2) & (np.abs(p[:, 1]) <= 0.5 * p[:, 0])
+
+
+def _depth_decide(points, **kw):
+    from bumperlab.bumper import bumper_decision
+
+    return bumper_decision(PointCloud(np.asarray(points, float).reshape(-1, 3), ORIGIN),
+                           Vehicle(), detector_latency_s=0.033, frame_rate_hz=30.0,
+                           rng=np.random.default_rng(0), sensor_range_m=4.0, in_view=_in_view,
+                           **kw)[0]
+
+
+def _rows(x, y=(-1.0, 1.0), n_y=60):
+    """A depth camera's floor returns: rows of points at the given x."""
+    gx, gy = np.meshgrid(np.asarray(x, float), np.linspace(*y, n_y), indexing="ij")
+    return np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+
+
+def test_a_depth_camera_with_no_return_beyond_the_edge_stops():
+    """Kinect-like (range 4 m): floor returns every 2 cm from 2.2 m to the edge
+    at 3 m, none beyond, where its rays must meet the floor: STOP, 'no return'.
+    The same cloud from a sensor that is not dense (stereo) is only judged by
+    its range (SLOW: 4 m does not reach the stop zone's end)."""
+    pts = _rows(np.arange(2.2, 3.0, 0.02))
+    d = _depth_decide(pts, dense=True)
+    assert d.decision is Decision.STOP and "drop-off at x ≈ 3.0" in d.reason
+    assert "no return from the floor" in d.reason
+    d = _depth_decide(pts, dense=False)
+    assert d.decision is Decision.SLOW and "sensor range" in d.reason
+
+
+def test_a_depth_camera_seeing_its_floor_or_none_at_all_is_no_drop():
+    """Returns up to its range (a TOF's rows 0.3 m apart far out): no gap. No
+    return at all (a black floor that returns nothing): no evidence either."""
+    assert "sensor range" in _depth_decide(_rows(np.arange(2.2, 3.9, 0.02)), dense=True).reason
+    far = np.concatenate([np.arange(2.2, 3.0, 0.05), np.arange(3.0, 3.9, 0.3)])
+    assert "sensor range" in _depth_decide(_rows(far), dense=True).reason
+    assert "sensor range" in _depth_decide(np.zeros((0, 3)), dense=True, min_points=0).reason

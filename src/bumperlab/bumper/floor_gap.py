@@ -22,11 +22,23 @@ cross the floor plane and go on below it (:data:`GAP_DEPTH_M`), at least
 :data:`GAP_RATIO` times the floor points seen beyond ``x_e``, spread over at
 least :data:`MIN_COLUMNS` of the :data:`COLUMNS` strips across the path.
 No evidence (a plain floor that stereo does not see, a floor below the view)
-is no gap: the coverage rules judge what a sensor does not see. The numbers
+is no gap: the coverage rules judge what a sensor does not see.
+
+A depth camera (Kinect, TOF) measures along every ray of its image or
+returns nothing there, so the floor cells it must see (in its view, within
+:data:`RANGE_FRACTION` of its range) that no ray of it reaches are missing
+returns (:func:`missing_returns`): every ray that goes down crosses the floor
+plane (at its point on the floor, beyond an obstacle in the obstacle's
+shadow, or through a hole), so a cell with no crossing had no return. A
+window of :data:`WINDOW_M` along x with no return over at least
+:data:`MIN_COLUMNS` strips, beyond floor that was seen, is a gap. A floor
+that returns nothing at all (a black floor) is no evidence either way. The numbers
 were chosen and checked on rendered scenes (docs/decisions/004-drop-offs.md).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -55,6 +67,11 @@ GAP_RATIO = 3.0
 COLUMNS = 6
 MIN_COLUMNS = 3
 MIN_COLUMN_POINTS = 2
+#: A depth camera's floor cells are judged up to this fraction of its range.
+RANGE_FRACTION = 0.95
+#: Length along x of a window with no return that makes a gap, metres
+#: (longer than the spacing of a TOF's pixel rows on the floor at 7 m).
+WINDOW_M = 0.4
 
 
 def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
@@ -106,8 +123,88 @@ def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
     return o + t[:, None] * (low - o)
 
 
+def missing_returns(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
+                    plane: np.ndarray, volume: DetectionVolume, in_view, *,
+                    range_m: float = math.inf) -> BumperDecision | None:
+    """STOP or SLOW where a depth camera got no return from floor it must see.
+
+    Parameters
+    ----------
+    points, height, origin, plane, volume
+        As :func:`floor_gap`.
+    in_view : callable
+        ``in_view(points) -> (n,) bool``: the sensor's field of view
+        (:meth:`bumperlab.sensors.base.Sensor.in_view`).
+    range_m : float
+        The sensor's range from ``origin``, metres.
+
+    Returns
+    -------
+    BumperDecision or None
+        See the module notes; None when every window of floor in view and
+        range had a return, or when no floor was seen nearer than the gap.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    h = np.asarray(height, dtype=float).reshape(-1)
+    o = np.asarray(origin, dtype=float).reshape(3)
+    h_o = float(height_above(o[None], plane)[0])
+    if not h_o > 0:
+        return None
+    down = h < h_o
+    t = h_o / (h_o - h[down])
+    c = o + t[:, None] * (p[down] - o)                 # every downward ray's floor crossing
+    half = 0.5 * volume.path_width_m
+    xs = np.arange(volume.front_x_m, volume.slow_end_x_m, EDGE_STEP_M)
+    ys = volume.center_y_m - half + (np.arange(COLUMNS) + 0.5) * volume.path_width_m / COLUMNS
+    gx, gy = np.meshgrid(xs + 0.5 * EDGE_STEP_M, ys, indexing="ij")
+    cells = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+    cells[:, 2] = -(plane[0] * cells[:, 0] + plane[1] * cells[:, 1] + plane[3]) / plane[2]
+    seen = in_view(cells)
+    if seen is None or np.shape(seen) != (len(cells),):
+        return None                    # no view to judge by (the coverage rules' matter)
+    seen = np.asarray(seen, dtype=bool)
+    reach = float(RANGE_FRACTION * range_m) if math.isfinite(range_m) else math.inf
+    must = (seen & (np.linalg.norm(cells - o, axis=1) <= reach)).reshape(gx.shape)
+    row = np.floor((c[:, 0] - volume.front_x_m) / EDGE_STEP_M).astype(int)
+    col = np.floor((c[:, 1] - volume.center_y_m + half) / volume.path_width_m
+                   * COLUMNS).astype(int)
+    ok = (row >= 0) & (row < len(xs)) & (col >= 0) & (col < COLUMNS)
+    hit = np.zeros(gx.shape, bool)
+    hit[row[ok], col[ok]] = True
+    n = max(1, int(round(WINDOW_M / EDGE_STEP_M)))
+    if len(xs) < n:
+        return None
+    # a strip misses a window when none of its n cells, all of which it must
+    # see, had a return
+    miss = must & ~hit
+    window = np.lib.stride_tricks.sliding_window_view(miss, n, axis=0).all(axis=-1)
+    gap = window.sum(axis=1) >= MIN_COLUMNS
+    # floor returned in some row before the window's first
+    before = np.concatenate([[0], np.cumsum((must & hit).any(axis=1))[:-1]])
+    gap &= before[: len(gap)] > 0
+    if not gap.any():
+        return None
+    k = int(np.argmax(gap))
+    edge_x = float(xs[k])
+    return _gap_decision(volume, edge_x, f"no return from the floor over {WINDOW_M:.2f} m "
+                         f"from x = {edge_x:.2f} m across {int(window[k].sum())} of {COLUMNS} "
+                         "strips of the path, in view and range")
+
+
+def _gap_decision(volume: DetectionVolume, edge_x: float, evidence: str) -> BumperDecision:
+    """STOP for a gap in the stop zone, SLOW in the slow zone, with the reason."""
+    stop = edge_x <= volume.stop_end_x_m
+    zone = (f"stop zone (x {volume.front_x_m:.2f}..{volume.stop_end_x_m:.2f} m)" if stop
+            else f"slow zone (x {volume.stop_end_x_m:.2f}..{volume.slow_end_x_m:.2f} m)")
+    return BumperDecision(Decision.STOP if stop else Decision.SLOW,
+                          max(edge_x - volume.front_x_m, 0.0), 0,
+                          f"floor missing/drop-off at x ≈ {edge_x:.2f} m in the {zone}: "
+                          + evidence)
+
+
 def floor_gap(points: np.ndarray, height: np.ndarray, origin: np.ndarray, plane: np.ndarray,
-              volume: DetectionVolume) -> BumperDecision | None:
+              volume: DetectionVolume, *, in_view=None,
+              range_m: float | None = None) -> BumperDecision | None:
     """STOP or SLOW when the floor is missing in the path ahead; None if not.
 
     Parameters
@@ -123,14 +220,30 @@ def floor_gap(points: np.ndarray, height: np.ndarray, origin: np.ndarray, plane:
     volume : DetectionVolume
         The path: the gap must lie in its footprint (``front_x_m`` to the
         slow zone's end, across the path width).
+    in_view : callable, optional
+        For a depth camera only: its field of view; the floor it must see is
+        then also judged for missing returns (:func:`missing_returns`).
+    range_m : float, optional
+        The depth camera's range, metres (None: unlimited).
 
     Returns
     -------
     BumperDecision or None
-        STOP when the edge (the nearest crossing beyond the gap's start) lies
-        in the stop zone, SLOW when in the slow zone, with a reason naming
-        it; None when the rule (module notes) finds no gap.
+        STOP when the edge (the nearest crossing beyond the gap's start, or
+        the start of the window with no return) lies in the stop zone, SLOW
+        when in the slow zone, with a reason naming it; None when the rules
+        (module notes) find no gap. Of two findings, the nearer.
     """
+    found = [d for d in (_rays_through(points, height, origin, plane, volume),
+                         None if in_view is None else missing_returns(
+                             points, height, origin, plane, volume, in_view,
+                             range_m=math.inf if range_m is None else float(range_m)))
+             if d is not None]
+    return min(found, key=lambda d: d.nearest_obstacle_m) if found else None
+
+
+def _rays_through(points, height, origin, plane, volume) -> BumperDecision | None:
+    """The rays-through-the-floor rule of the module notes."""
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     c = floor_crossings(p, height, origin, plane, floor_margin_m=volume.floor_margin_m)
     half = 0.5 * volume.path_width_m
@@ -161,11 +274,6 @@ def floor_gap(points: np.ndarray, height: np.ndarray, origin: np.ndarray, plane:
     k = int(np.argmax(found))
     beyond = gap_x[gap_x >= edges[k]]
     edge_x = float(np.percentile(beyond, 5.0))
-    stop = edge_x <= volume.stop_end_x_m
-    zone = (f"stop zone (x {volume.front_x_m:.2f}..{volume.stop_end_x_m:.2f} m)" if stop
-            else f"slow zone (x {volume.stop_end_x_m:.2f}..{volume.slow_end_x_m:.2f} m)")
-    return BumperDecision(
-        Decision.STOP if stop else Decision.SLOW, max(edge_x - volume.front_x_m, 0.0), 0,
-        f"floor missing/drop-off at x ≈ {edge_x:.2f} m in the {zone}: {int(n_gap[k])} ray(s) "
-        f"pass through the floor beyond x = {edges[k]:.2f} m across {int(columns[k])} of "
-        f"{COLUMNS} strips of the path, {int(n_floor[k])} floor point(s) there")
+    return _gap_decision(volume, edge_x, f"{int(n_gap[k])} ray(s) pass through the floor "
+                         f"beyond x = {edges[k]:.2f} m across {int(columns[k])} of {COLUMNS} "
+                         f"strips of the path, {int(n_floor[k])} floor point(s) there")

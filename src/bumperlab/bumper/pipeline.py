@@ -40,7 +40,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                     floor_margin_m: float = FLOOR_MARGIN_M, prior_height_m: float = 0.0,
                     front_x_m: float = 0.0, slow_length_m: float | None = None,
                     min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
-                    in_view=None, scan_plane=None) -> tuple[BumperDecision, PointCloud]:
+                    in_view=None, scan_plane=None,
+                    dense: bool = False) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
     1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
@@ -108,6 +109,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         floor margin and, with half its spot, below the top of the lying
         test piece (:data:`LYING_PIECE_TOP_M`) (:func:`_scan_plane_reason`).
         Its floor is the expected one (``prior_height_m``), never fitted.
+    dense : bool
+        The sensor measures along every ray of its image or returns nothing
+        there (a depth camera): floor in view (``in_view``) and range with no
+        return is then evidence of a drop-off (:func:`~bumperlab.bumper.floor_gap.floor_gap`).
 
     Notes
     -----
@@ -179,11 +184,6 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     height = height_above(cloud.points, plane)
     above = height > floor_margin_m
     obstacles = PointCloud(np.compress(above, cloud.points, axis=0), origin)
-    # missing floor in the path (a drop-off): rays through the floor plane;
-    # it also explains the points below the floor that the next rule judges
-    gap = None if planar else floor_gap(cloud.points, height, origin, plane, volume)
-    if gap is not None and gap.decision is Decision.STOP:
-        return gap, obstacles
     # the floor is the lowest surface in view: most of the points well below
     # the fitted plane (or, with no floor found, below the expected one), and
     # more than on it, is a floor that is not where the mount says
@@ -193,6 +193,14 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
             f"implausible: {below} point(s) more than {BELOW_FLOOR_M:.2f} m below the floor "
             f"{'fitted' if n_floor else 'expected'} near {prior_height_m:.2f} m, "
             f"{n_floor} on it: is the mount calibrated?"]), PointCloud(np.zeros((0, 3)), origin)
+    # missing floor in the path (a drop-off): rays through the floor plane, or
+    # none back from floor a depth camera must see (a floor all below the
+    # expected one is the mount's fault, above)
+    gap = None if planar else floor_gap(cloud.points, height, origin, plane, volume,
+                                        in_view=in_view if dense else None,
+                                        range_m=sensor_range_m)
+    if gap is not None and gap.decision is Decision.STOP:
+        return gap, obstacles
     levelled_points = obstacles.points.copy()
     levelled_points[:, 2] = np.compress(above, height)
     levelled = PointCloud(levelled_points, origin)
