@@ -60,19 +60,22 @@ def test_a_drop_in_the_slow_zone_slows():
     assert "drop-off at x ≈ 8.0" in d.reason and "slow zone" in d.reason
 
 
-def test_mirror_images_of_a_ceiling_are_no_drop():
-    """A glossy floor seen only near the truck (little texture) mirrors the
-    ceiling (2.8 m, above the truck): the images lie 2.8 m below the floor, on
-    rays crossing it all over the path, with no floor point seen there. Each
-    has its mirror position in the cloud (the ceiling): no drop, CLEAR."""
+def test_mirror_images_of_the_walls_are_no_drop():
+    """A glossy floor seen only near the truck (1.9-2.5 m) mirrors the walls
+    beside the path (y = ±1.45 m, up to 2.8 m): their images lie below the
+    floor, on rays that cross it inside the path beyond where the floor is
+    seen, across 4 of its 6 strips. Each image's mirror position (the wall) is
+    in the cloud: no drop, CLEAR. The same images without the walls seen are
+    evidence of a hole: STOP (baafd19: CLEAR)."""
     rng = np.random.default_rng(3)
-    ceiling = np.column_stack([rng.uniform(4.0, 10.0, 1500), rng.uniform(-1.2, 1.2, 1500),
-                               np.full(1500, 2.8)])
-    image = ceiling * [1.0, 1.0, -1.0] + rng.normal(0.0, 0.02, ceiling.shape)
-    pts = np.vstack([_floor(rng, 500, (1.9, 2.5)), ceiling, image])
-    assert _decide(pts).decision is Decision.CLEAR
-    # the same images without the ceiling seen: they are evidence of a hole
-    assert _decide(np.vstack([_floor(rng, 500, (1.9, 2.5)), image])).decision is Decision.STOP
+    n = 3000
+    walls = np.column_stack([rng.uniform(3.0, 12.0, n), rng.choice([-1.45, 1.45], n),
+                             rng.uniform(0.0, 2.8, n)])
+    images = walls * [1.0, 1.0, -1.0] + rng.normal(0.0, 0.02, walls.shape)
+    floor = _floor(rng, 4000, (1.9, 2.5))
+    assert _decide(np.vstack([floor, walls, images])).decision is Decision.CLEAR
+    d = _decide(np.vstack([floor, images]))
+    assert d.decision is Decision.STOP and "floor missing/drop-off" in d.reason
 
 
 def test_reflections_over_a_seen_floor_are_no_drop():

@@ -110,13 +110,16 @@ def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
     if not (h_o > 0 and below.any()):
         return np.zeros((0, 3))
     low, h_low = p[below], h[below]
-    above = h > floor_margin_m
+    # the mirror position of a low point: reflected through the plane
+    mirror = low - 2.0 * h_low[:, None] * np.asarray(plane[:3], dtype=float)
+    tol = MIRROR_TOL_M + MIRROR_TOL_REL * np.linalg.norm(low - o, axis=1)
+    reach = float(tol.max())
+    # candidates: above the floor, near some mirror position
+    above = ((h > max(floor_margin_m, float(depth_m) - reach))
+             & np.all(p >= mirror.min(axis=0) - reach, axis=1)
+             & np.all(p <= mirror.max(axis=0) + reach, axis=1))
     if above.any():
-        n = np.asarray(plane[:3], dtype=float)
-        # the mirror position of a low point: reflected through the plane
-        mirror = low - 2.0 * h_low[:, None] * n
-        tol = MIRROR_TOL_M + MIRROR_TOL_REL * np.linalg.norm(low - o, axis=1)
-        dist, _ = cKDTree(p[above]).query(mirror, distance_upper_bound=float(tol.max()))
+        dist, _ = cKDTree(p[above]).query(mirror, distance_upper_bound=reach)
         keep = ~(dist <= tol)
         low, h_low = low[keep], h_low[keep]
     t = h_o / (h_o - h_low)
