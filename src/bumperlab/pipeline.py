@@ -103,6 +103,13 @@ def build(scenario: Scenario) -> SimulatedScene:
     rig = build_rig(r.model, distance_m=r.distance_m, lateral_m=r.lateral_m,
                     yaw_rad=float(np.deg2rad(r.yaw_deg)), surface=r.surface,
                     path_width_m=scenario.vehicle.width_m + 0.5)
+    drop = scenario.environment.drop_off_m
+    if drop is not None and rig is not None:
+        far = max(float(item.bounds()[1][0]) for item in rig.items)
+        if far > drop:
+            raise InputError(f"rig: the {r.model} rig reaches to x = {far:.2f} m, beyond "
+                             f"environment.drop_off_m ({drop:g} m): it must stand on the floor "
+                             "before the edge")
     scene = build_scene(scenario.environment, rig)
     sensors = {scenario.sensor_name(i): make_sensor(scenario.sensor_name(i), cfg)
                for i, cfg in enumerate(scenario.sensors)}
@@ -181,7 +188,7 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
         min_points=0 if isinstance(cap, ScanCapture) else MIN_3D_POINTS,
         sensor_range_m=out.sensor.max_range_m, in_view=out.sensor.in_view,
         distance=out.sensor.distance_m, min_range_m=out.sensor.min_range_m,
-        scan_plane=out.sensor.scan_plane)
+        scan_plane=out.sensor.scan_plane, dense=isinstance(cap, DepthCapture))
     out.timing_ms["detect"] = (time.perf_counter() - t0) * 1e3
 
 

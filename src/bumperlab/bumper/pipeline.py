@@ -10,6 +10,7 @@ from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, V
 from bumperlab.bumper.coverage import measured_end_faults, reach_x_m
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
+from bumperlab.bumper.floor_gap import floor_gap
 from bumperlab.bumper.freshness import decision_age_faults
 from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults,
                                       frame_image_faults, point_faults)
@@ -42,7 +43,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                     front_x_m: float = 0.0, slow_length_m: float | None = None,
                     min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
                     in_view=None, scan_plane=None, distance=None, min_range_m: float = 0.0,
-                    clock=None) -> tuple[BumperDecision, PointCloud]:
+                    clock=None, dense: bool = False) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
     1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
@@ -54,7 +55,9 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
        and the detection volume (:class:`DetectionVolume`), tested on the
        obstacle points' heights above the fitted floor.
     4. Clusters and the decision (:func:`~bumperlab.bumper.decision.decide`).
-    5. With a ``clock``: the frame's age when the decision is made
+    5. Missing floor in the path (a drop-off, :func:`~bumperlab.bumper.floor_gap.floor_gap`):
+       STOP in the stop zone, else at least SLOW.
+    6. With a ``clock``: the frame's age when the decision is made
        (:func:`~bumperlab.bumper.freshness.decision_age_faults`).
 
     Parameters
@@ -123,6 +126,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         ``clock() -> float``, seconds, the clock of ``timestamp_s``: read
         when the decision is made; a frame older then than
         ``detector_latency_s`` (the latency S assumes) is stale: STOP.
+    dense : bool
+        The sensor measures along every ray of its image or returns nothing
+        there (a depth camera): floor in view (``in_view``) and range with no
+        return is then evidence of a drop-off (:func:`~bumperlab.bumper.floor_gap.floor_gap`).
 
     Notes
     -----
@@ -211,6 +218,14 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
             f"implausible: {below} point(s) more than {BELOW_FLOOR_M:.2f} m below the floor "
             f"{'fitted' if n_floor else 'expected'} near {prior_height_m:.2f} m, "
             f"{n_floor} on it: is the mount calibrated?"]), PointCloud(np.zeros((0, 3)), origin)
+    # missing floor in the path (a drop-off): rays through the floor plane, or
+    # none back from floor a depth camera must see (a floor all below the
+    # expected one is the mount's fault, above)
+    gap = None if planar else floor_gap(cloud.points, height, origin, plane, volume,
+                                        in_view=in_view if dense else None,
+                                        range_m=sensor_range_m)
+    if gap is not None and gap.decision is Decision.STOP:
+        return gap, obstacles
     levelled_points = obstacles.points.copy()
     levelled_points[:, 2] = np.compress(above, height)
     levelled = PointCloud(levelled_points, origin)
@@ -223,6 +238,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                   f"of the stop zone (x = {volume.stop_end_x_m:.2f} m, "
                                   f"S = {volume.stop_length_m:.2f} m): it cannot vouch for a "
                                   "clear path")
+    if decision.decision is Decision.CLEAR and gap is not None:
+        decision = gap                 # a drop-off in the slow zone
     if decision.decision is Decision.CLEAR and planar:
         reason = _scan_plane_reason(volume, crossing, prior_height_m)
         if reason:
