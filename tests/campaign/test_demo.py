@@ -108,3 +108,14 @@ def test_write_previews_colours_disparity_from_zero_to_its_maximum(tmp_path):
     img = cv2.imread(str(folder / "disparity_ul.png"), cv2.IMREAD_UNCHANGED)
     assert img[0].tolist() == [turbo[2].tolist(), [0, 0, 0], turbo[1].tolist(),
                                turbo[0].tolist()]
+
+
+def test_scene_folders_stay_inside_the_output_and_are_unique():
+    from bumperlab.campaign.demo import scene_folders
+
+    names = ["corridor-3m", "../../x", "/etc/passwd", "corridor-3m", "", "...", "a b"]
+    folders = scene_folders(names)
+    assert folders[0] == "corridor-3m" and folders[3] == "corridor-3m-2"
+    assert len(set(folders)) == len(names)
+    for f in folders:
+        assert "/" not in f and not f.startswith(".") and 0 < len(f) <= 64

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -51,6 +52,43 @@ def demo_scenarios(*, quick: bool = False) -> list[Scenario]:
                 "environment": {"preset": preset}, "rig": {"model": "paper4", "distance_m": dist},
                 "sensors": [dict(s) for s in DEMO_SENSORS], "ground_truth": "lidar"},
                 source=f"demo:{preset}-{dist:g}m"))
+    return out
+
+
+def scene_folders(names: list[str]) -> list[str]:
+    """A folder name under ``scenes/`` for each scenario name, unique and safe.
+
+    A scenario's ``name`` is free text: ``../../x`` or ``/etc`` must not
+    write outside the output folder, and two scenarios of one name must not
+    share a folder.
+
+    Parameters
+    ----------
+    names : list of str
+        The scenarios' names, in run order.
+
+    Returns
+    -------
+    list of str
+        Each name with every character but letters, digits, ``-``, ``_`` and
+        ``.`` replaced by ``_``, no leading dot, at most 64 characters
+        (``scene`` if nothing is left); a repeated one gets ``-2``, ``-3``...
+
+    Examples
+    --------
+    >>> scene_folders(["corridor-3m", "../../x", "corridor-3m", ""])
+    ['corridor-3m', '_.._x', 'corridor-3m-2', 'scene']
+    """
+    out: list[str] = []
+    taken: set[str] = set()
+    for name in names:
+        base = re.sub(r"[^A-Za-z0-9_.-]", "_", name).lstrip(".")[:64] or "scene"
+        folder, n = base, 1
+        while folder in taken:
+            n += 1
+            folder = f"{base}-{n}"
+        taken.add(folder)
+        out.append(folder)
     return out
 
 
@@ -105,7 +143,8 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
     workers = workers or min(2, os.cpu_count() or 1)
     results = []
     with staged_output(out_dir) as stage:
-        jobs = [(sc.model_dump_json(), str(stage / "scenes" / sc.name)) for sc in scenarios]
+        folders = scene_folders([sc.name for sc in scenarios])
+        jobs = [(sc.model_dump_json(), str(stage / "scenes" / f)) for sc, f in zip(scenarios, folders)]
         with Progress("{task.description}", BarColumn(), MofNCompleteColumn(),
                       TimeElapsedColumn(), console=console) as progress:
             task = progress.add_task("demo scenes", total=len(jobs))
