@@ -387,3 +387,17 @@ def test_calibration_dict_is_plain_data_with_kind_and_pose():
     assert entry["size"] == [176, 144] and type(entry["size"][0]) is int
     assert entry["nested"] == {"3": [7, True]} and type(entry["nested"]["3"][1]) is bool
     assert yaml.safe_load(yaml.safe_dump(out)) == out   # safe_dump refuses numpy types
+
+
+def test_write_resolved_scenario_round_trips(tmp_path):
+    from bumperlab.io.outputs import write_resolved_scenario
+    from bumperlab.scenario import load_scenario, parse_scenario
+
+    sc = parse_scenario({"version": 1, "name": "rt", "seed": 4, "rig": {"distance_m": 3.5},
+                         "sensors": [{"kind": "tof"}]})
+    write_resolved_scenario(tmp_path, sc)
+    again = load_scenario(tmp_path / "scenario.resolved.yaml")
+    # every default filled in, the sensor's effective name included
+    assert again.sensors[0].name == "tof"
+    assert again.model_dump(exclude={"sensors"}) == sc.model_dump(exclude={"sensors"})
+    assert again.rig.distance_m == 3.5 and again.seed == 4

@@ -124,7 +124,7 @@ def write_scene_artifacts(scene_dir: Path, results: dict, sim, outputs) -> None:
         As :func:`bumperlab.pipeline.evaluate` returns them (see
         :func:`view3d`, :func:`write_previews`).
     """
-    from bumperlab.pipeline import write_captures, write_detections
+    from bumperlab.io.outputs import write_captures, write_detections
 
     scene_dir = Path(scene_dir)
     write_captures(scene_dir, sim, outputs)
