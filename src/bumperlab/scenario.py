@@ -194,6 +194,68 @@ class _SensorBase(_Strict):
         return self
 
 
+#: Largest miscalibration angle a scenario may give, degrees: a drift of a
+#: few tenths of a degree already blinds the matcher (SPEC: f = 500 px, 0.3°
+#: is 2.6 px); beyond this it is no drift but a camera knocked off its mount.
+MAX_MISCALIBRATION_DEG = 10.0
+MiscalibrationAngle = Annotated[float, Field(ge=-MAX_MISCALIBRATION_DEG,
+                                             le=MAX_MISCALIBRATION_DEG)]
+
+
+class Miscalibration(_Strict):
+    """One entry of ``sensors[].miscalibration``: a camera turned away from the
+    pose its calibration gives (:mod:`bumperlab.sensors.trinocular`).
+
+    The images are rendered from the turned camera; intrinsics,
+    ``T_vehicle_camera``, rectification, triangulation and
+    ``calibration.yaml`` keep the nominal pose. The rotation is about the
+    camera's optical centre, in its optical frame (x right, y down, z
+    forward), applied yaw, then pitch, then roll.
+
+    Attributes
+    ----------
+    camera : {"right", "up", "left"}
+        Which camera (a ``stereo`` pair has no ``up``).
+    roll_deg : float
+        About the optical axis, degrees; positive turns the camera's x axis
+        towards its y axis (clockwise seen from behind the camera).
+    pitch_deg : float
+        About the camera's horizontal (x) axis, degrees; positive is nose
+        down (as ``tilt_deg``): the image content moves up by ~f·tan(pitch).
+    yaw_deg : float
+        About the camera's vertical (y) axis, degrees; positive turns left
+        (as the mount's ``yaw_deg``): the content moves right by ~f·tan(yaw).
+        Each angle in [−10, 10] (:data:`MAX_MISCALIBRATION_DEG`), default 0.
+    """
+
+    camera: Literal["right", "up", "left"]
+    roll_deg: MiscalibrationAngle = 0.0
+    pitch_deg: MiscalibrationAngle = 0.0
+    yaw_deg: MiscalibrationAngle = 0.0
+
+
+def _one_entry_per_camera(entries: tuple, cameras: tuple[str, ...]) -> tuple:
+    names = [e.camera for e in entries]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"camera(s) {', '.join(dup)} named more than once; give each camera "
+                         "one entry with all its angles")
+    other = sorted(set(names) - set(cameras))
+    if other:
+        raise ValueError(f"this sensor has no camera {', '.join(other)}; its cameras are "
+                         f"{', '.join(cameras)}")
+    return entries
+
+
+def _entry_list(value):
+    if isinstance(value, dict):
+        raise ValueError("must be a list of entries such as [{camera: right, pitch_deg: 0.3}]")
+    return _list_as_tuple(value)
+
+
+Miscalibrations = Annotated[tuple[Miscalibration, ...], BeforeValidator(_entry_list)]
+
+
 class _StereoOptions(_Strict):
     method: Literal["sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc",
                     "poi-ssd-vnc"] = "sparse-edge"
@@ -251,12 +313,22 @@ class TrinocularConfig(_StereoOptions, _SensorBase):
         Distances of interest the matcher keeps, metres (min < max).
     pairs : {"both", "horizontal", "vertical"}
         Which pairs are matched.
+    miscalibration : tuple of Miscalibration
+        Cameras whose images come from a pose turned away from the
+        calibrated one (at most one entry per camera); empty = none.
     """
 
     kind: Literal["trinocular"]
     pairs: Literal["both", "horizontal", "vertical"] = "both"
     vertical_baseline_m: Baseline | None = None  # default: baseline_m
     auto_exposure: bool = False      # exposure from the Left image's median radiance
+    # cameras rendered turned away from their calibration (Miscalibration)
+    miscalibration: Miscalibrations = ()
+
+    @field_validator("miscalibration")
+    @classmethod
+    def _miscalibrated_cameras(cls, entries):
+        return _one_entry_per_camera(entries, ("left", "right", "up"))
 
 
 class StereoConfig(_StereoOptions, _SensorBase):
@@ -267,6 +339,13 @@ class StereoConfig(_StereoOptions, _SensorBase):
 
     kind: Literal["stereo"]
     auto_exposure: bool = False      # exposure from the Left image's median radiance
+    # cameras rendered turned away from their calibration (Miscalibration)
+    miscalibration: Miscalibrations = ()
+
+    @field_validator("miscalibration")
+    @classmethod
+    def _miscalibrated_cameras(cls, entries):
+        return _one_entry_per_camera(entries, ("left", "right"))
 
 
 class KinectConfig(_SensorBase):
