@@ -25,6 +25,12 @@ Defaults and why:
   under the forks and the top bar of a 1.8 m rig at 3 m; the horizontal
   half-angle (32.6°) covers ±1.92 m there, the whole 1.8 m frame.
 
+A scenario's ``miscalibration`` turns a camera away from this geometry
+about its optical centre (:func:`miscalibration_rotation`): its images are
+rendered from the turned pose while the capture, the calibration and so the
+rectification and triangulation keep the nominal one, as a camera knocked
+after calibration does.
+
 The sensor's reference frame (:attr:`T_vehicle_sensor`) is the Left camera's
 optical frame. Random draws come from the rng in a fixed order: the ray jitter
 of Left, Right, Up, then the sensor noise of Left, Right, Up, so the same seed
@@ -39,7 +45,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from bumperlab.geometry import PinholeCamera, make_pose, sensor_mount_pose
+from bumperlab.geometry import PinholeCamera, make_pose, rot_x, rot_y, rot_z, sensor_mount_pose
 from bumperlab.sensors.base import CameraImage, Sensor, StereoCapture, mount_settings
 from bumperlab.sensors.camera import (auto_exposure_value, cos4_vignetting, render_radiance,
                                       sensor_image)
@@ -100,6 +106,30 @@ def l_shaped_poses(*, mount_height_m: float = DEFAULT_MOUNT_HEIGHT_M, mount_x_m:
     return {name: T_left @ make_pose(translation=offsets[name]) for name in cameras}
 
 
+def miscalibration_rotation(*, roll_deg: float = 0.0, pitch_deg: float = 0.0,
+                            yaw_deg: float = 0.0) -> np.ndarray:
+    """Rotation of a miscalibrated camera's true optical frame in its nominal one.
+
+    Parameters
+    ----------
+    roll_deg, pitch_deg, yaw_deg : float
+        Degrees, as :class:`bumperlab.scenario.Miscalibration` defines them:
+        roll about the optical axis z (x towards y positive), pitch about x
+        (nose down positive), yaw about y (left positive); applied yaw, then
+        pitch, then roll (intrinsic).
+
+    Returns
+    -------
+    R_nominal_true : (3, 3) float
+        ``T_vehicle_true = T_vehicle_nominal @ make_pose(R_nominal_true)``:
+        the turn is about the optical centre, which stays where it is.
+    """
+    # optical frame: y down, so nose down is a negative turn about x, and a
+    # left turn a negative one about y
+    return (rot_y(-np.deg2rad(yaw_deg)) @ rot_x(-np.deg2rad(pitch_deg))
+            @ rot_z(np.deg2rad(roll_deg)))
+
+
 @dataclass(frozen=True)
 class StereoCamera(Sensor):
     """A rectified horizontal stereo pair (Left, Right).
@@ -124,6 +154,7 @@ class StereoCamera(Sensor):
     camera_names: ClassVar[tuple] = STEREO_CAMERAS
     _camera: PinholeCamera = field(default=None, init=False, repr=False, compare=False)
     _poses: dict = field(default=None, init=False, repr=False, compare=False)
+    _true_poses: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         cfg = self.config
@@ -134,10 +165,17 @@ class StereoCamera(Sensor):
                              default_tilt_deg=DEFAULT_TILT_DEG),
             baseline_m=cfg.baseline_m, vertical_baseline_m=self._vertical_baseline(),
             cameras=self.camera_names)
-        for T in poses.values():
+        turned = {m.camera: m for m in getattr(cfg, "miscalibration", ())}
+        true_poses = {}
+        for name, T in poses.items():
+            m = turned.get(name)
+            true_poses[name] = T if m is None else T @ make_pose(miscalibration_rotation(
+                roll_deg=m.roll_deg, pitch_deg=m.pitch_deg, yaw_deg=m.yaw_deg))
+        for T in (*poses.values(), *true_poses.values()):
             T.setflags(write=False)
         object.__setattr__(self, "_camera", camera)
         object.__setattr__(self, "_poses", poses)
+        object.__setattr__(self, "_true_poses", true_poses)
 
     def _vertical_baseline(self) -> float | None:
         return None
@@ -150,8 +188,15 @@ class StereoCamera(Sensor):
 
     @property
     def poses(self) -> dict:
-        """``T_vehicle_camera`` (4, 4) of each camera, in draw order (read-only arrays)."""
+        """``T_vehicle_camera`` (4, 4) of each camera as calibrated, in draw
+        order (read-only arrays)."""
         return dict(self._poses)
+
+    @property
+    def true_poses(self) -> dict:
+        """The poses the images are rendered from: :attr:`poses`, turned by the
+        scenario's ``miscalibration`` (:func:`miscalibration_rotation`)."""
+        return dict(self._true_poses)
 
     @property
     def baseline_lr_m(self) -> float:
@@ -198,14 +243,16 @@ class StereoCamera(Sensor):
         Returns
         -------
         StereoCapture
-            ``images`` holds a :class:`CameraImage` per camera name. With
+            ``images`` holds a :class:`CameraImage` per camera name, rendered
+            from :attr:`true_poses`, carrying the calibrated pose. With
             ``auto_exposure`` the exposure is set from the Left image and
             shared by all cameras (master–slave, as synchronised cameras do).
         """
         cfg = self.config
+        # rendered from the true poses; the capture carries the calibrated ones
         radiance = {name: render_radiance(scene, self._camera, T, rays_per_pixel=cfg.rays_per_pixel,
                                           rng=rng, timings=timings)
-                    for name, T in self._poses.items()}
+                    for name, T in self._true_poses.items()}
         t0 = perf_counter()
         vig = cos4_vignetting(self._camera) if cfg.vignetting else None
         exposure = cfg.exposure
