@@ -18,3 +18,5 @@ def test_bench_reports_the_contract_keys_on_a_given_capture():
     assert res["resolution"] == [128, 96] and res["threads"] == 1
     assert res["ratio"] > 0 and len(called) == 2          # warm-up + one timed frame
     assert "post" in res["frame_stages_ms"]
+    # the bumper's calibration-health check is timed on the same images
+    assert res["calibration_check_ms"] > 0

@@ -21,6 +21,8 @@ import cv2
 import numpy as np
 from numba import njit
 
+from bumperlab.bumper.calibration import calibration_faults
+from bumperlab.bumper.impulse_noise import impulse_faults
 from bumperlab.geometry import PointCloud
 
 #: A pixel at or below this fraction of full scale is black (5 DN of 255).
@@ -107,7 +109,9 @@ def image_faults(image: np.ndarray, *, name: str = "image", dark_level: float = 
     Returns
     -------
     faults : list of str
-        Empty when the image is plausible.
+        Empty when the image is plausible; an image neither black,
+        saturated nor constant is also judged for salt-and-pepper noise
+        (:func:`~bumperlab.bumper.impulse_noise.impulse_faults`).
     """
     if image is None:
         return [f"missing: no image {name!r}"]
@@ -131,7 +135,7 @@ def image_faults(image: np.ndarray, *, name: str = "image", dark_level: float = 
         if std < min_std:
             faults.append(f"implausible: image {name!r} is constant "
                           f"(std {std * full:.3g} of full scale {full:g})")
-    return faults
+    return faults or impulse_faults(img, name=name)
 
 
 @njit(cache=True)
@@ -469,12 +473,14 @@ def frame_image_faults(images, **image_options) -> list[str]:
     faults : list of str
         :func:`image_faults` of every image of :func:`named_images`; when
         those find none, :func:`texture_faults` (a blind image already
-        stops, and would be flat against every partner).
+        stops, and would be flat against every partner); when that finds
+        none, :func:`~bumperlab.bumper.calibration.calibration_faults` (a
+        camera turned away from its calibration).
     """
     faults = []
     for name, img in named_images(images):
         faults += image_faults(img, name=name, **image_options)
-    return faults or texture_faults(images)
+    return faults or texture_faults(images) or calibration_faults(images)
 
 
 def _same(a: np.ndarray, b: np.ndarray | None) -> bool:

@@ -87,10 +87,14 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
         ``trinocular_frame_ms``, ``opencv_bm_pair_ms``, ``ratio`` (frame / BM),
         ``resolution`` [w, h], ``num_disparities``, ``threads`` (1), and
         ``images`` ("rendered" | "given"), ``method``, ``points``,
-        ``frame_stages_ms``, ``repeats``, ``scene`` (what the images show).
+        ``frame_stages_ms``, ``calibration_check_ms`` (the bumper's
+        calibration-health check of the same images,
+        :func:`~bumperlab.bumper.calibration.calibration_faults`, timed
+        apart), ``repeats``, ``scene`` (what the images show).
     """
     import cv2
 
+    from bumperlab.bumper.calibration import calibration_faults
     from bumperlab.stereo.methods import (DEFAULT_DISTANCES_M, SEARCH_MAX_DISTANCE_M,
                                           match_capture, pair_ranges)
     from bumperlab.stereo.middlebury import single_thread
@@ -108,19 +112,23 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
                                  max_distance_m=SEARCH_MAX_DISTANCE_M)
     bm = cv2.StereoBM_create(numDisparities=num, blockSize=BM_BLOCK_SIZE)
     bm.setMinDisparity(dmin)
-    frame_ms, bm_ms, stages = [], [], []
+    frame_ms, bm_ms, stages, calib_ms = [], [], [], []
     runs = max(1, repeats)
     with single_thread():
         match_capture(capture, method=method, pairs="both", post=post)  # warm-up / JIT
         bm.compute(left, right)
+        calibration_faults(capture)
         for _ in range(runs):
             t0 = time.perf_counter()
             res = match_capture(capture, method=method, pairs="both", post=post)
             t1 = time.perf_counter()
             bm.compute(left, right)
             t2 = time.perf_counter()
+            calibration_faults(capture)   # the bumper's per-frame calibration check
+            t3 = time.perf_counter()
             frame_ms.append((t1 - t0) * 1e3)
             bm_ms.append((t2 - t1) * 1e3)
+            calib_ms.append((t3 - t2) * 1e3)
             stages.append(res.timing_ms)
     frame = float(np.median(frame_ms))
     ref = float(np.median(bm_ms))
@@ -130,6 +138,7 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
             "points": int(len(res.points)),
             "frame_stages_ms": {k: round(float(np.median([s[k] for s in stages])), 3)
                                 for k in stages[0]},
+            "calibration_check_ms": round(float(np.median(calib_ms)), 3),
             "repeats": runs, "scene": scene}
 
 
@@ -248,7 +257,8 @@ def bench_depth(repeats: int = 3) -> dict:
 
 #: The figures of each benchmark that :func:`run_bench` names a scene for.
 FIGURES = {
-    "trinocular": ("trinocular_frame_ms", "opencv_bm_pair_ms", "ratio", "frame_stages_ms"),
+    "trinocular": ("trinocular_frame_ms", "opencv_bm_pair_ms", "ratio", "frame_stages_ms",
+                   "calibration_check_ms"),
     "render": ("frame_ms", "frame_cpu_ms", "split_ms"),
     "depth": ("kinect_frame_ms", "kinect_valid", "tof_frame_ms", "tof_valid"),
 }

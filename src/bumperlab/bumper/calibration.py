@@ -1,0 +1,269 @@
+"""Calibration health of a rectified camera rig, judged on every frame.
+
+In a rectified rig a scene point lies on the same row in Left and Right and
+on the same column in Left and Up, whatever its depth. A camera that turned
+after calibration breaks this: pitching Right by θ moves its content
+vertically by f·tan θ (2.6 px at 0.3°, f = 500 px), rolling it by θ by up to
+θ·w/2 at the image's sides, yawing Up moves its content horizontally. The row
+(column) matchers then search the wrong line, the cloud collapses to a few
+points and the bumper would see a clear path. No epipolar-preserving drift
+(Right's yaw, Up's pitch) is visible this way: those shift the disparities
+alone, i.e. bias the depths.
+
+:func:`epipolar_offsets` tracks corners of the Left image into each partner
+with pyramidal Lucas–Kanade (a 2-D search, not bound to the epipolar line)
+and measures, in vertical strips (Left–Right) or horizontal bands (Up–Left),
+the median offset across the epipolar line; :func:`calibration_faults` calls
+the rig miscalibrated when a strip's median exceeds
+:data:`MAX_EPIPOLAR_OFFSET_PX`, or when the Left's corners are many and
+almost none is found in the partner (a camera knocked far off). The values
+were chosen on rendered scenes, see ``docs/decisions/001-calibration-health.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+#: Largest median offset across the epipolar line a strip of matches may
+#: show, pixels (healthy rendered frames: at most ~0.3 px; 0.1° of pitch at
+#: f = 500 px is 0.87 px; see the decision record).
+MAX_EPIPOLAR_OFFSET_PX = 0.8
+#: Corners of the Left image tracked: the strongest FAST corners, at most
+#: :data:`CORNERS_PER_CELL` in each cell of a :data:`CORNER_GRID` grid, so
+#: that the matches cover the whole view, not one textured object.
+CORNER_GRID = (8, 6)
+CORNERS_PER_CELL = 6
+#: FAST threshold, DN of 255 (3–4 σ of the rendered sensor noise).
+FAST_THRESHOLD = 20
+#: Lucas–Kanade window side, pixels, and pyramid levels (a 2^4 = 16x coarser
+#: top level turns the 112 px disparity range into 7 px).
+LK_WINDOW_PX = 9
+LK_LEVELS = 4
+#: Smallest normalised minimum eigenvalue of a window's gradient matrix
+#: (OpenCV's ``minEigThreshold``): flatter windows are not tracked.
+LK_MIN_EIGEN = 1e-3
+#: A match is kept when tracking it back lands within this of its corner, pixels.
+MAX_ROUND_TRIP_PX = 0.5
+#: Fewest matches a strip needs for its median to be judged ...
+MIN_STRIP_MATCHES = 12
+#: ... and the largest standard error its median may have, pixels
+#: (1.25 · 1.4826 · MAD / √n, the median's for normal scatter, the scatter
+#: taken about a robust line across the image): weak corners of a dim, noisy
+#: image scatter by a pixel, and a dozen of them can put a median 0.5 px off
+#: (the rendered empty basement); such a strip is not judged.
+MAX_STRIP_SE_PX = 0.15
+#: Strips across the epipolar lines' direction (Left–Right: by column).
+STRIPS = 3
+#: With at least this many corners in Left, fewer than this share found
+#: again in a partner means the partner sees another view (a camera turned
+#: far off): a fault. Healthy rendered frames: see the decision record.
+MIN_CORNERS_JUDGED = 60
+MIN_FOUND_SHARE = 0.1
+#: Nearest depth a match may have, metres (the matchers' default
+#: ``min_distance_m``): the along-line shift is at most f·B / this (+10 %).
+NEAR_M = 1.0
+
+
+@dataclass(frozen=True)
+class PairOffset:
+    """The epipolar health of one camera pair.
+
+    Attributes
+    ----------
+    pair : str
+        ``"Left–Right"`` or ``"Up–Left"``.
+    direction : str
+        ``"vertical"`` (rows, Left–Right) or ``"horizontal"`` (columns, Up–Left).
+    corners : int
+        Corners tracked from Left.
+    matches : int
+        Matches kept (found, round trip consistent, along-line shift in range).
+    strip_px : tuple of float
+        Median offset across the epipolar line in each strip, pixels (NaN:
+        too few or too scattered matches there, :data:`MAX_STRIP_SE_PX`);
+        partner minus Left.
+    """
+
+    pair: str
+    direction: str
+    corners: int
+    matches: int
+    strip_px: tuple
+
+    @property
+    def offset_px(self) -> float:
+        """The strip median of largest magnitude, pixels (NaN if none judged)."""
+        s = np.asarray(self.strip_px, dtype=float)
+        s = s[np.isfinite(s)]
+        return float(s[np.argmax(np.abs(s))]) if len(s) else float("nan")
+
+
+def _corners(image: np.ndarray) -> np.ndarray:
+    """(n, 1, 2) float32 corners: the strongest FAST corners per grid cell."""
+    kps = cv2.FastFeatureDetector_create(FAST_THRESHOLD, True).detect(image)
+    if not kps:
+        return np.zeros((0, 1, 2), np.float32)
+    xy = cv2.KeyPoint_convert(kps).astype(np.float32)
+    response = np.fromiter((k.response for k in kps), np.float32, len(kps))
+    h, w = image.shape
+    gx, gy = CORNER_GRID
+    cell = (np.minimum(xy[:, 1] * gy // h, gy - 1) * gx
+            + np.minimum(xy[:, 0] * gx // w, gx - 1)).astype(np.int64)
+    order = np.lexsort((-response, cell))          # by cell, strongest first
+    cell_sorted = cell[order]
+    first = np.searchsorted(cell_sorted, cell_sorted)   # start of each one's cell
+    rank = np.arange(len(order)) - first
+    keep = order[rank < CORNERS_PER_CELL]
+    return xy[keep].reshape(-1, 1, 2)
+
+
+def _track(src: np.ndarray, dst: np.ndarray, pts: np.ndarray):
+    """Track ``pts`` from ``src`` into ``dst`` and back; (found (n, 2), ok (n,) bool)."""
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.01)
+    win = (LK_WINDOW_PX, LK_WINDOW_PX)
+    fwd, st, _ = cv2.calcOpticalFlowPyrLK(src, dst, pts, None, winSize=win,
+                                          maxLevel=LK_LEVELS, criteria=crit,
+                                          minEigThreshold=LK_MIN_EIGEN)
+    back, st2, _ = cv2.calcOpticalFlowPyrLK(dst, src, fwd, None, winSize=win,
+                                            maxLevel=LK_LEVELS, criteria=crit,
+                                            minEigThreshold=LK_MIN_EIGEN)
+    p, q, b = pts.reshape(-1, 2), fwd.reshape(-1, 2), back.reshape(-1, 2)
+    ok = (st.ravel() == 1) & (st2.ravel() == 1) & np.isfinite(q).all(axis=1)
+    ok &= np.hypot(*(b - p).T) < MAX_ROUND_TRIP_PX
+    return q, ok
+
+
+def _strip_medians(where: np.ndarray, across: np.ndarray) -> tuple:
+    """Median offset in each strip, pixels; NaN where too few or too scattered.
+
+    ``where`` is each match's position across the strips, 0–1. The scatter is
+    judged about a robust line across the image (a rolled camera's offset
+    grows linearly across it), the offset itself is the strip's median.
+    """
+    strip = np.minimum((where * STRIPS).astype(int), STRIPS - 1)
+    resid = across - np.median(across) if len(across) else across
+    keep = np.abs(resid) < 10.0
+    for _ in range(3):                           # a line fitted to the inliers
+        if np.count_nonzero(keep) < 2:
+            break
+        x, y = where[keep], across[keep]
+        dx = x - x.mean()
+        var = float(dx @ dx)
+        slope = float(dx @ (y - y.mean())) / var if var > 0 else 0.0
+        resid = across - (y.mean() + slope * (where - x.mean()))
+        scale = 1.4826 * float(np.median(np.abs(resid[keep])))
+        keep = np.abs(resid) < max(3.0 * scale, 0.5)
+    out = []
+    for k in range(STRIPS):
+        sel = strip == k
+        n = int(np.count_nonzero(sel))
+        if n < MIN_STRIP_MATCHES:
+            out.append(float("nan"))
+            continue
+        r = resid[sel]
+        se = 1.2533 * 1.4826 * float(np.median(np.abs(r - np.median(r)))) / np.sqrt(n)
+        out.append(float(np.median(across[sel])) if se <= MAX_STRIP_SE_PX else float("nan"))
+    return tuple(out)
+
+
+def _gray_u8(image) -> np.ndarray:
+    img = np.asarray(image)
+    if img.ndim == 3:
+        img = img.mean(axis=2)
+    if img.dtype == np.uint8:
+        return np.ascontiguousarray(img)
+    full = float(np.iinfo(img.dtype).max) if np.issubdtype(img.dtype, np.integer) else 1.0
+    return np.clip(np.rint(img.astype(np.float32) * np.float32(255.0 / full)), 0,
+                   255).astype(np.uint8)
+
+
+def epipolar_offsets(capture) -> list[PairOffset]:
+    """Offsets across the epipolar lines of a rectified rig's pairs.
+
+    Parameters
+    ----------
+    capture : StereoCapture or other
+        ``images`` with ``left``, ``right`` and optionally ``up``
+        :class:`~bumperlab.sensors.base.CameraImage` (same size, rectified,
+        as :mod:`bumperlab.sensors.trinocular` gives them); anything else has
+        no known geometry and gives [].
+
+    Returns
+    -------
+    list of PairOffset
+        Left–Right (vertical offsets, strips by column), then Up–Left
+        (horizontal offsets, bands by row) when there is an Up camera.
+
+    Notes
+    -----
+    Cost: ~3–6 ms for a 640 x 480 trinocular frame, single thread (one FAST
+    pass, four pyramidal tracks of ≤ 288 corners).
+    """
+    cams = getattr(capture, "images", None)
+    if not isinstance(cams, Mapping) or "left" not in cams or "right" not in cams:
+        return []
+    if not all(hasattr(c, "camera") and hasattr(c, "image") for c in cams.values()):
+        return []
+    imgs = {name: _gray_u8(c.image) for name, c in cams.items()}
+    if len({im.shape for im in imgs.values()}) != 1:
+        return []                       # judged by the texture check
+    left = imgs["left"]
+    h, w = left.shape
+    pts = _corners(left)
+    cam = cams["left"].camera
+    pairs = [("right", "Left–Right", "vertical", float(cam.fx) * float(capture.baseline_lr_m))]
+    if "up" in imgs and getattr(capture, "baseline_lu_m", None):
+        pairs.append(("up", "Up–Left", "horizontal",
+                      float(cam.fy) * float(capture.baseline_lu_m)))
+    if len(pts) == 0:
+        return [PairOffset(label, d, 0, 0, (float("nan"),) * STRIPS) for _, label, d, _ in pairs]
+    p = pts.reshape(-1, 2)
+    out = []
+    for partner, label, direction, fb in pairs:
+        q, ok = _track(left, imgs[partner], pts)
+        d = q - p
+        # Right: u_R = u_L − disparity; Up: v_U = v_L + disparity
+        along, across = (-d[:, 0], d[:, 1]) if partner == "right" else (d[:, 1], d[:, 0])
+        ok &= (along > -1.0) & (along < 1.1 * fb / NEAR_M)
+        where = p[ok, 0] / w if partner == "right" else p[ok, 1] / h
+        out.append(PairOffset(label, direction, len(p), int(np.count_nonzero(ok)),
+                              _strip_medians(where.astype(np.float64),
+                                             across[ok].astype(np.float64))))
+    return out
+
+
+def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX) -> list[str]:
+    """Faults of a rectified rig whose cameras left their calibration.
+
+    Parameters
+    ----------
+    capture : StereoCapture or other
+        As :func:`epipolar_offsets` takes it (anything else: no fault).
+    max_offset_px : float
+        Largest strip median offset across the epipolar line, pixels.
+
+    Returns
+    -------
+    faults : list of str
+        One ``implausible:`` line per pair that is off, naming the pair and
+        the measured offset, pixels. A frame with too few good corners to
+        judge (no strip with :data:`MIN_STRIP_MATCHES` consistent matches)
+        gives none: its stereo cloud is as thin, and judged by its points.
+    """
+    faults = []
+    for po in epipolar_offsets(capture):
+        off = po.offset_px
+        strips = "/".join("n/a" if not np.isfinite(s) else f"{s:+.2f}" for s in po.strip_px)
+        if np.isfinite(off) and abs(off) > max_offset_px:
+            faults.append(f"implausible: {po.pair} {po.direction} offset {off:+.2f} px across "
+                          f"the epipolar lines (strips {strips} px, {po.matches} matches; at "
+                          f"most {max_offset_px:g} px): calibration lost, a camera has moved")
+        elif po.corners >= MIN_CORNERS_JUDGED and po.matches < MIN_FOUND_SHARE * po.corners:
+            faults.append(f"implausible: {po.pair}: only {po.matches} of {po.corners} corners "
+                          "found again in the partner camera: calibration lost, a camera has "
+                          "moved or sees another view")
+    return faults

@@ -1,0 +1,28 @@
+"""Done-when of issue 12, item 1, through the CLI: a decalibrated trinocular
+rig never says CLEAR, and says why."""
+
+import json
+import subprocess
+import sys
+
+
+def test_run_with_the_right_camera_pitched_is_not_clear_and_names_calibration(tmp_path):
+    sc = tmp_path / "drift.yaml"
+    sc.write_text("version: 1\nname: drift\nseed: 0\nenvironment: {preset: workshop}\n"
+                  "rig: {model: paper4, distance_m: 4.0}\n"
+                  "sensors: [{kind: trinocular, name: trino,\n"
+                  "           miscalibration: [{camera: right, pitch_deg: 0.3}]}]\n"
+                  "ground_truth: exact\n")
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "bumperlab.cli", "run", str(sc), "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "results.json").read_text())
+    trino = res["sensors"]["trino"]["bumper"]
+    assert trino["decision"] == "stop" and res["bumper"]["decision"] == "stop"
+    assert "Left–Right vertical offset" in trino["reason"] and "calibration" in trino["reason"]
+    # the offset measured is what 0.3° does at f = 500 px: 500·tan(0.3°) = 2.6 px
+    offset = float(trino["reason"].split("offset ")[1].split(" px")[0])
+    assert -3.0 < offset < -2.2
+    # the resolved scenario keeps the key
+    assert "pitch_deg: 0.3" in (out / "scenario.resolved.yaml").read_text()
