@@ -4,13 +4,24 @@ import cv2
 import numpy as np
 import pytest
 
-from bumperlab.bumper.calibration import (MAX_EPIPOLAR_OFFSET_PX, calibration_faults,
-                                          epipolar_offsets)
 from bumperlab.bumper.monitor import FaultMonitor, frame_image_faults
 from bumperlab.geometry import PinholeCamera
 from bumperlab.sensors.base import CameraImage, StereoCapture
 
 H, W = 480, 640
+
+
+def epipolar_offsets(capture):
+    from bumperlab.bumper.calibration import epipolar_offsets as offsets
+
+    return offsets(capture)
+
+
+def calibration_faults(capture):
+    # imported here: the bumper's own checks below fail (not error) on the code before it
+    from bumperlab.bumper.calibration import calibration_faults as faults
+
+    return faults(capture)
 
 
 def _texture(rng, shape=(H + 80, W + 160)):
@@ -69,6 +80,8 @@ def test_a_shifted_camera_is_a_fault_naming_the_pair_and_offset(camera, shift, p
 
 
 def test_the_threshold_is_the_largest_offset_tolerated():
+    from bumperlab.bumper.calibration import MAX_EPIPOLAR_OFFSET_PX
+
     rng = np.random.default_rng(2)
     small = _capture(rng, right=(0.0, 0.5 * MAX_EPIPOLAR_OFFSET_PX, 0.0))
     large = _capture(rng, right=(0.0, 1.6 * MAX_EPIPOLAR_OFFSET_PX, 0.0))

@@ -3,8 +3,14 @@
 import numpy as np
 import pytest
 
-from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION, impulse_fraction, impulse_faults
 from bumperlab.bumper.monitor import FaultMonitor, frame_image_faults, image_faults
+
+
+def impulse_fraction(image):
+    # imported here: the monitor's checks below fail (not error) on the code before it
+    from bumperlab.bumper.impulse_noise import impulse_fraction as fraction
+
+    return fraction(image)
 
 
 def _scene_image(rng, shape=(480, 640)):
@@ -27,24 +33,26 @@ def _salt_and_pepper(img, share, rng):
 def test_a_clean_image_has_no_impulses():
     img = _scene_image(np.random.default_rng(0))
     assert impulse_fraction(img) < 1e-4
-    assert image_faults(img) == [] and impulse_faults(img) == []
+    assert image_faults(img) == []
 
 
 @pytest.mark.parametrize("share", [0.002, 0.01, 0.05])
 def test_salt_and_pepper_noise_is_implausible(share):
     rng = np.random.default_rng(1)
     noisy = _salt_and_pepper(_scene_image(rng), share, rng)
+    f = image_faults(noisy, name="left")
+    assert len(f) == 1 and f[0].startswith("implausible: image 'left' has salt-and-pepper noise")
     # an impulse less than 100 DN from its neighbourhood (salt on bright, pepper on
     # dark areas; here ~1/3 of the image) is not counted
     assert 0.5 * share < impulse_fraction(noisy) <= share
-    f = image_faults(noisy, name="left")
-    assert len(f) == 1 and f[0].startswith("implausible: image 'left' has salt-and-pepper noise")
     # the bumper's frame check, with and without a monitor, sees it
     assert frame_image_faults({"left": noisy}) == f
     assert FaultMonitor(frame_rate_hz=25.0).check(0.0, 0.01, images={"left": noisy}) == f
 
 
 def test_a_few_hot_pixels_are_tolerated():
+    from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION
+
     rng = np.random.default_rng(2)
     img = _scene_image(rng)
     few = _salt_and_pepper(img, 0.3 * MAX_IMPULSE_FRACTION, rng)
