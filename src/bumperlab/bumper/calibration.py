@@ -28,10 +28,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-#: Largest median offset across the epipolar line a strip of matches may
-#: show, pixels (healthy rendered frames: at most ~0.3 px; 0.1° of pitch at
-#: f = 500 px is 0.87 px; see the decision record).
-MAX_EPIPOLAR_OFFSET_PX = 0.8
+#: Largest offset across the epipolar lines a strip of matches (or the line
+#: fitted across them) may show, pixels: 0.07° of pitch at f = 500 px. Chosen
+#: on rendered workshop scenes to fire one sweep step before the rates fall
+#: below 0.8; healthy rendered frames show at most 0.28 px (see
+#: docs/decisions/001-calibration-health.md).
+MAX_EPIPOLAR_OFFSET_PX = 0.6
 #: Corners of the Left image tracked: the strongest FAST corners, at most
 #: :data:`CORNERS_PER_CELL` in each cell of a :data:`CORNER_GRID` grid, so
 #: that the matches cover the whole view, not one textured object.
@@ -56,6 +58,9 @@ MIN_STRIP_MATCHES = 12
 #: image scatter by a pixel, and a dozen of them can put a median 0.5 px off
 #: (the rendered empty basement); such a strip is not judged.
 MAX_STRIP_SE_PX = 0.15
+#: The same for the line's offset near the matches' ends (an extrapolation,
+#: noisier: at 0.15 px it reached 0.34 px in a healthy rendered basement).
+MAX_LINE_SE_PX = 0.07
 #: Strips across the epipolar lines' direction (Left–Right: by column).
 STRIPS = 3
 #: With at least this many corners in Left, fewer than this share found
@@ -86,6 +91,9 @@ class PairOffset:
         Median offset across the epipolar line in each strip, pixels (NaN:
         too few or too scattered matches there, :data:`MAX_STRIP_SE_PX`);
         partner minus Left.
+    line_px : (float, float)
+        A robust line's offset near either end of the matches, pixels (NaN:
+        not judged); see :func:`_strip_medians`.
     """
 
     pair: str
@@ -93,11 +101,13 @@ class PairOffset:
     corners: int
     matches: int
     strip_px: tuple
+    line_px: tuple = (float("nan"), float("nan"))
 
     @property
     def offset_px(self) -> float:
-        """The strip median of largest magnitude, pixels (NaN if none judged)."""
-        s = np.asarray(self.strip_px, dtype=float)
+        """The strip median or line end of largest magnitude, pixels (NaN if
+        none judged)."""
+        s = np.asarray(self.strip_px + tuple(self.line_px), dtype=float)
         s = s[np.isfinite(s)]
         return float(s[np.argmax(np.abs(s))]) if len(s) else float("nan")
 
@@ -137,37 +147,53 @@ def _track(src: np.ndarray, dst: np.ndarray, pts: np.ndarray):
     return q, ok
 
 
-def _strip_medians(where: np.ndarray, across: np.ndarray) -> tuple:
-    """Median offset in each strip, pixels; NaN where too few or too scattered.
+def _strip_medians(where: np.ndarray, across: np.ndarray) -> tuple[tuple, tuple]:
+    """Median offset in each strip, and a robust line's at the matches' ends, pixels.
 
-    ``where`` is each match's position across the strips, 0–1. The scatter is
-    judged about a robust line across the image (a rolled camera's offset
-    grows linearly across it), the offset itself is the strip's median.
+    ``where`` is each match's position across the strips, 0–1. A line is
+    fitted to the offsets across the image (a rolled camera's offset grows
+    linearly across it) by least squares on its inliers; the scatter is
+    judged about it. A strip's offset is its median, NaN with fewer than
+    :data:`MIN_STRIP_MATCHES` matches or a standard error above
+    :data:`MAX_STRIP_SE_PX`; the line's offsets at the 10th and 90th
+    percentile of the inliers' positions (so that a roll is seen where the
+    side strips hold too few corners) are NaN with fewer than twice the
+    matches or a standard error above :data:`MAX_LINE_SE_PX`.
     """
+    nan = float("nan")
     strip = np.minimum((where * STRIPS).astype(int), STRIPS - 1)
     resid = across - np.median(across) if len(across) else across
     keep = np.abs(resid) < 10.0
+    x_mean = y_mean = slope = var = scale = 0.0
     for _ in range(3):                           # a line fitted to the inliers
         if np.count_nonzero(keep) < 2:
             break
         x, y = where[keep], across[keep]
-        dx = x - x.mean()
+        x_mean, y_mean = float(x.mean()), float(y.mean())
+        dx = x - x_mean
         var = float(dx @ dx)
-        slope = float(dx @ (y - y.mean())) / var if var > 0 else 0.0
-        resid = across - (y.mean() + slope * (where - x.mean()))
+        slope = float(dx @ (y - y_mean)) / var if var > 0 else 0.0
+        resid = across - (y_mean + slope * (where - x_mean))
         scale = 1.4826 * float(np.median(np.abs(resid[keep])))
         keep = np.abs(resid) < max(3.0 * scale, 0.5)
-    out = []
+    strips = []
     for k in range(STRIPS):
         sel = strip == k
         n = int(np.count_nonzero(sel))
         if n < MIN_STRIP_MATCHES:
-            out.append(float("nan"))
+            strips.append(nan)
             continue
         r = resid[sel]
         se = 1.2533 * 1.4826 * float(np.median(np.abs(r - np.median(r)))) / np.sqrt(n)
-        out.append(float(np.median(across[sel])) if se <= MAX_STRIP_SE_PX else float("nan"))
-    return tuple(out)
+        strips.append(float(np.median(across[sel])) if se <= MAX_STRIP_SE_PX else nan)
+    n = int(np.count_nonzero(keep))
+    ends = (nan, nan)
+    if n >= 2 * MIN_STRIP_MATCHES and var > 0:
+        at = np.percentile(where[keep], (10, 90))
+        se = scale * np.sqrt(1.0 / n + (at - x_mean) ** 2 / var)
+        ends = tuple(float(y_mean + slope * (a - x_mean)) if e <= MAX_LINE_SE_PX else nan
+                     for a, e in zip(at, se))
+    return tuple(strips), ends
 
 
 def _gray_u8(image) -> np.ndarray:
@@ -230,9 +256,9 @@ def epipolar_offsets(capture) -> list[PairOffset]:
         along, across = (-d[:, 0], d[:, 1]) if partner == "right" else (d[:, 1], d[:, 0])
         ok &= (along > -1.0) & (along < 1.1 * fb / NEAR_M)
         where = p[ok, 0] / w if partner == "right" else p[ok, 1] / h
-        out.append(PairOffset(label, direction, len(p), int(np.count_nonzero(ok)),
-                              _strip_medians(where.astype(np.float64),
-                                             across[ok].astype(np.float64))))
+        strips, ends = _strip_medians(where.astype(np.float64), across[ok].astype(np.float64))
+        out.append(PairOffset(label, direction, len(p), int(np.count_nonzero(ok)), strips,
+                              ends))
     return out
 
 
@@ -257,7 +283,8 @@ def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX
     faults = []
     for po in epipolar_offsets(capture):
         off = po.offset_px
-        strips = "/".join("n/a" if not np.isfinite(s) else f"{s:+.2f}" for s in po.strip_px)
+        strips = "/".join("n/a" if not np.isfinite(s) else f"{s:+.2f}"
+                          for s in po.strip_px + tuple(po.line_px))
         if np.isfinite(off) and abs(off) > max_offset_px:
             faults.append(f"implausible: {po.pair} {po.direction} offset {off:+.2f} px across "
                           f"the epipolar lines (strips {strips} px, {po.matches} matches; at "

@@ -1,0 +1,208 @@
+"""Calibration drift sweep: from which drift the calibration-health check fires,
+and from which the trinocular rates fall (docs/decisions/001-calibration-health.md).
+
+Each row is one ``bumperlab run`` (``pipeline.evaluate``) of the paper4 rig
+with a trinocular sensor whose Right camera is pitched or rolled, or whose Up
+camera is yawed, by ``angle_deg``; it records the mean TPR over items A–F, the
+points, the bumper's decision and reason, the decision the bumper would give
+without the calibration check, and the check's measured offsets.
+
+    PYTHONPATH=src python benchmarks/calibration_health.py --out /tmp/calib.jsonl --images /tmp/img
+    PYTHONPATH=src python benchmarks/calibration_health.py --summary /tmp/calib.jsonl
+    # after a change of the check only: judge the kept images again
+    PYTHONPATH=src python benchmarks/calibration_health.py --out /tmp/calib.jsonl --images /tmp/img --rejudge
+
+Scenes: ``choice`` (the threshold was chosen on these) and ``verify`` (looked
+at only afterwards). Rows are appended as JSON lines, so an interrupted sweep
+resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from unittest import mock
+
+import numpy as np
+
+#: (set, preset, distance_m, seed)
+SCENES = [("choice", "workshop", 3.0, 0), ("choice", "workshop", 4.0, 0),
+          ("choice", "workshop", 5.0, 0),
+          ("verify", "basement", 4.0, 1), ("verify", "open-hall", 5.0, 2),
+          ("verify", "corridor", 3.0, 1)]
+#: (camera, angle key)
+DRIFTS = [("right", "pitch_deg"), ("right", "roll_deg"), ("up", "yaw_deg")]
+ANGLES_DEG = [0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.45, 0.6]
+ITEMS = "ABCDEF"
+#: Where to keep each row's images (``--images``); None: not kept.
+IMAGES_DIR = None
+
+
+def scenario(preset, distance_m, seed, camera=None, key=None, angle=0.0):
+    from bumperlab.scenario import parse_scenario
+
+    sensor = {"kind": "trinocular", "name": "trino"}
+    if camera is not None:
+        sensor["miscalibration"] = [{"camera": camera, key: angle}]
+    return parse_scenario({"version": 1, "name": f"{preset}-{distance_m:g}m", "seed": seed,
+                           "environment": {"preset": preset},
+                           "rig": {"model": "paper4", "distance_m": distance_m},
+                           "sensors": [sensor], "ground_truth": "exact"})
+
+
+def one_row(preset, distance_m, seed, camera=None, key=None, angle=0.0) -> dict:
+    from bumperlab import pipeline
+    from bumperlab.bumper import monitor
+    from bumperlab.bumper.calibration import epipolar_offsets
+
+    sc = scenario(preset, distance_m, seed, camera, key, angle)
+    # the sensor's rates and the decision without the calibration check (as
+    # the code was before it): a fault empties the obstacle cloud the
+    # evaluation rates, so the rates are measured with the check off
+    with mock.patch.object(monitor, "calibration_faults", lambda images: []):
+        results, _sim, outputs = pipeline.evaluate(sc)
+    out = outputs["trino"]
+    if IMAGES_DIR is not None:            # for re-judging without rendering again
+        tag = _tag(preset, distance_m, seed, camera, key, angle)
+        np.savez_compressed(IMAGES_DIR / f"{tag}.npz",
+                            **{k: v.image for k, v in out.capture.images.items()})
+    entry = results["sensors"]["trino"]
+    tprs = [entry["objects"][k]["tpr"] for k in ITEMS if k in entry["objects"]]
+    tprs = [t for t in tprs if t is not None]
+    without = entry["bumper"]
+    # with the check: the bumper's image checks (monitor.frame_image_faults)
+    # come before any processing; a fault is STOP, else the decision is as above
+    faults = monitor.frame_image_faults(out.capture)
+    decision = ("stop", "sensor fault: " + faults[0]) if faults else (without["decision"],
+                                                                       without["reason"])
+    return {"preset": preset, "distance_m": distance_m, "seed": seed,
+            "camera": camera, "key": key, "angle_deg": angle,
+            "points": entry["points"], "mean_tpr": float(np.mean(tprs)) if tprs else None,
+            "decision": decision[0], "reason": decision[1],
+            "decision_without_check": without["decision"],
+            "reason_without_check": without["reason"],
+            "offsets": {po.pair: {"strips_px": po.strip_px, "line_px": po.line_px,
+                                  "offset_px": po.offset_px,
+                                  "matches": po.matches, "corners": po.corners}
+                        for po in epipolar_offsets(out.capture)}}
+
+
+def _tag(preset, distance_m, seed, camera, key, angle) -> str:
+    return f"{preset}-{distance_m:g}-{seed}-{camera}-{key}-{angle:g}"
+
+
+def rejudge(path: Path, images: Path) -> None:
+    """Judge each row's kept images again with the check as it is now
+    (rates and the decision without the check do not depend on it)."""
+    from bumperlab.bumper import monitor
+    from bumperlab.bumper.calibration import epipolar_offsets
+    from bumperlab.geometry import PinholeCamera
+    from bumperlab.sensors.base import CameraImage, StereoCapture
+
+    cam = PinholeCamera.from_focal(640, 480, 500.0)    # the default trinocular camera
+    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    for r in rows:
+        z = np.load(images / (_tag(r["preset"], r["distance_m"], r["seed"], r["camera"],
+                                   r["key"], r["angle_deg"]) + ".npz"))
+        cap = StereoCapture({k: CameraImage(z[k], cam, np.eye(4)) for k in z.files}, 0.2, 0.2)
+        faults = monitor.frame_image_faults(cap)
+        r["decision"], r["reason"] = (("stop", "sensor fault: " + faults[0]) if faults else
+                                      (r["decision_without_check"], r["reason_without_check"]))
+        r["offsets"] = {po.pair: {"strips_px": po.strip_px, "line_px": po.line_px,
+                                  "offset_px": po.offset_px, "matches": po.matches,
+                                  "corners": po.corners} for po in epipolar_offsets(cap)}
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+
+def sweep(path: Path) -> None:
+    done = set()
+    if path.exists():
+        for line in path.read_text().splitlines():
+            r = json.loads(line)
+            done.add((r["preset"], r["distance_m"], r["seed"], r["camera"], r["key"],
+                      r["angle_deg"]))
+    jobs = []
+    for _set, preset, dist, seed in SCENES:
+        jobs.append((preset, dist, seed, None, None, 0.0))
+        jobs += [(preset, dist, seed, cam, key, a) for cam, key in DRIFTS for a in ANGLES_DEG]
+    with path.open("a") as f:
+        for job in jobs:
+            if job in done:
+                continue
+            row = one_row(*job)
+            f.write(json.dumps(row) + "\n")
+            f.flush()
+            print(job, row["mean_tpr"], row["decision"], row["decision_without_check"],
+                  {k: round(v["offset_px"], 2) for k, v in row["offsets"].items()}, flush=True)
+
+
+def summary(path: Path) -> None:
+    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    sets = {(p, d, s): name for name, p, d, s in SCENES}
+    print("Cells: mean TPR over A–F, decision with / without the check (S, L = slow, C), "
+          "the check's offset of the drifted pair, px.")
+    print()
+    print("| set | scene | drift | " + " | ".join(f"{a:g}°" for a in [0.0] + ANGLES_DEG) + " |")
+    print("|---|---|---|" + "---|" * (len(ANGLES_DEG) + 1))
+    for (p, d, s), name in sets.items():
+        base = [r for r in rows if (r["preset"], r["distance_m"], r["seed"]) == (p, d, s)]
+        zero = next((r for r in base if r["camera"] is None), None)
+        for cam, key in DRIFTS:
+            cells = []
+            for a in [0.0] + ANGLES_DEG:
+                r = zero if a == 0.0 else next(
+                    (r for r in base if r["camera"] == cam and r["key"] == key
+                     and r["angle_deg"] == a), None)
+                if r is None:
+                    cells.append("–")
+                    continue
+                pair = "Left–Right" if cam == "right" else "Up–Left"
+                off = r["offsets"].get(pair, {}).get("offset_px", float("nan"))
+                tpr = "n/a" if r["mean_tpr"] is None else f"{r['mean_tpr']:.2f}"
+                abbr = {"stop": "S", "slow": "L", "clear": "C"}
+                dec = abbr[r["decision"]] + "/" + abbr[r["decision_without_check"]]
+                cells.append(f"{tpr} {dec} {off:+.1f}")
+            print(f"| {name} | {p} {d:g} m s{s} | {cam} {key[:-4]} | " + " | ".join(cells) + " |")
+    print()
+    print("| set | scene | drift | check fires from | mean TPR < 0.8 from | CLEAR with check "
+          "| CLEAR without check | healthy offset (0°) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (p, d, s), name in sets.items():
+        base = [r for r in rows if (r["preset"], r["distance_m"], r["seed"]) == (p, d, s)]
+        zero = next((r for r in base if r["camera"] is None), None)
+        for cam, key in DRIFTS:
+            drift = sorted((r for r in base if r["camera"] == cam and r["key"] == key),
+                           key=lambda r: r["angle_deg"])
+            fires = next((r["angle_deg"] for r in drift if r["reason"].startswith(
+                "sensor fault: implausible: " + ("Left–Right" if cam == "right" else "Up–Left"))),
+                None)
+            falls = next((r["angle_deg"] for r in drift
+                          if r["mean_tpr"] is not None and r["mean_tpr"] < 0.8), None)
+            clear = [r["angle_deg"] for r in drift if r["decision"] == "clear"]
+            clear0 = [r["angle_deg"] for r in drift if r["decision_without_check"] == "clear"]
+            pair = "Left–Right" if cam == "right" else "Up–Left"
+            h = "–" if zero is None else f"{zero['offsets'][pair]['offset_px']:+.2f} px"
+            fmt = lambda a: "never" if a is None else f"{a:g}°"  # noqa: E731
+            print(f"| {name} | {p} {d:g} m s{s} | {cam} {key[:-4]} | {fmt(fires)} | {fmt(falls)} "
+                  f"| {', '.join(f'{a:g}°' for a in clear) or 'none'} "
+                  f"| {', '.join(f'{a:g}°' for a in clear0) or 'none'} | {h} |")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, help="append the sweep's rows to this JSON-lines file")
+    ap.add_argument("--summary", type=Path, help="print the table of a sweep's rows")
+    ap.add_argument("--images", type=Path, help="keep each row's camera images here (.npz)")
+    ap.add_argument("--rejudge", action="store_true",
+                    help="judge the rows of --out again from the images of --images")
+    args = ap.parse_args()
+    if args.images:
+        args.images.mkdir(parents=True, exist_ok=True)
+        IMAGES_DIR = args.images
+    if args.out and args.rejudge:
+        rejudge(args.out, args.images)
+    elif args.out:
+        sweep(args.out)
+    if args.summary:
+        summary(args.summary)
