@@ -10,6 +10,7 @@ without the calibration check, and the check's measured offsets.
     PYTHONPATH=src python benchmarks/calibration_health.py --out /tmp/calib.jsonl --images /tmp/img
     PYTHONPATH=src python benchmarks/calibration_health.py --summary /tmp/calib.jsonl
     # after a change of the check only: judge the kept images again
+    PYTHONPATH=src python benchmarks/calibration_health.py --healthy   # healthy margins
     PYTHONPATH=src python benchmarks/calibration_health.py --out /tmp/calib.jsonl --images /tmp/img --rejudge
 
 Scenes: ``choice`` (the threshold was chosen on these) and ``verify`` (looked
@@ -189,11 +190,67 @@ def summary(path: Path) -> None:
                   f"| {', '.join(f'{a:g}°' for a in clear0) or 'none'} | {h} |")
 
 
+def healthy_scenarios() -> list:
+    """(set, scenario): the demo's 9 scenes and the 12 empty scenes (the check's
+    values were chosen looking at these), then 16 scenes of other seeds,
+    empty and with the rig at 6 m, that no choice looked at."""
+    from bumperlab.campaign.demo import demo_scenarios
+    from bumperlab.scenario import parse_scenario
+
+    def one(preset, seed, model, dist=5.0):
+        return parse_scenario({"version": 1, "name": f"{preset}-{model}-s{seed}", "seed": seed,
+                               "environment": {"preset": preset},
+                               "rig": {"model": model, "distance_m": dist},
+                               "sensors": [{"kind": "trinocular"}]})
+
+    presets = ("corridor", "workshop", "basement", "open-hall")
+    out = [("demo", s) for s in demo_scenarios()]
+    out += [("empty", one(p, seed, "none")) for p in presets for seed in (0, 1, 2)]
+    out += [("unseen", one(p, seed, model, 6.0)) for p in presets for seed in (3, 4)
+            for model in ("none", "paper4")]
+    return out
+
+
+def healthy() -> None:
+    """Per healthy scene: the check's largest offset and the largest share of
+    salt-and-pepper pixels of its camera images (same images as ``bumperlab run``)."""
+    from bumperlab import pipeline
+    from bumperlab.bumper import monitor
+    from bumperlab.bumper.calibration import MAX_EPIPOLAR_OFFSET_PX, epipolar_offsets
+    from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION, impulse_fraction
+
+    print("| set | scene | largest offset, px | faults | largest salt-and-pepper share |")
+    print("|---|---|---|---|---|")
+    worst: dict = {}
+    for name, sc in healthy_scenarios():
+        sim = pipeline.build(sc)
+        rngs = pipeline._sensor_rngs(sim)
+        for sname, sensor in sim.sensors.items():
+            if sensor.kind != "trinocular":
+                continue
+            cap = sensor.capture(sim.scene, rngs[sname])
+            offs = [abs(po.offset_px) for po in epipolar_offsets(cap)
+                    if np.isfinite(po.offset_px)]
+            off = max(offs, default=float("nan"))
+            share = max(impulse_fraction(c.image) for c in cap.images.values())
+            faults = monitor.frame_image_faults(cap)
+            w = worst.setdefault(name, [0.0, 0.0, 0])
+            w[0], w[1], w[2] = max(w[0], off), max(w[1], share), w[2] + bool(faults)
+            print(f"| {name} | {sc.name} | {off:.2f} | {len(faults)} | {share:.4%} |", flush=True)
+    for name, (off, share, n) in worst.items():
+        print(f"{name}: largest offset {off:.2f} px (threshold {MAX_EPIPOLAR_OFFSET_PX} px, "
+              f"margin x{MAX_EPIPOLAR_OFFSET_PX / off:.1f}); largest salt-and-pepper share "
+              f"{share:.4%} (threshold {MAX_IMPULSE_FRACTION:.2%}); frames with an image "
+              f"fault: {n}")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, help="append the sweep's rows to this JSON-lines file")
     ap.add_argument("--summary", type=Path, help="print the table of a sweep's rows")
     ap.add_argument("--images", type=Path, help="keep each row's camera images here (.npz)")
+    ap.add_argument("--healthy", action="store_true",
+                    help="the check on the healthy scenes (demo, empty, unseen seeds)")
     ap.add_argument("--rejudge", action="store_true",
                     help="judge the rows of --out again from the images of --images")
     args = ap.parse_args()
@@ -206,3 +263,5 @@ if __name__ == "__main__":
         sweep(args.out)
     if args.summary:
         summary(args.summary)
+    if args.healthy:
+        healthy()
