@@ -5,16 +5,16 @@ on the same column in Left and Up, whatever its depth. A camera that turned
 after calibration breaks this: pitching Right by θ moves its content
 vertically by f·tan θ (2.6 px at 0.3°, f = 500 px), rolling it by θ by up to
 θ·w/2 at the image's sides, yawing Up moves its content horizontally. The row
-(column) matchers then search the wrong line, the cloud collapses to a few
-points and the bumper would see a clear path. No epipolar-preserving drift
-(Right's yaw, Up's pitch) is visible this way: those shift the disparities
-alone, i.e. bias the depths.
+(column) matchers then search the wrong line and the cloud thins out unseen
+(the rendered paper4 rig's mean TPR falls below 0.8 from 0.1–0.2° of pitch
+or yaw). No epipolar-preserving drift (Right's yaw, Up's pitch) is visible
+this way: those shift the disparities alone, i.e. bias the depths.
 
 :func:`epipolar_offsets` tracks corners of the Left image into each partner
 with pyramidal Lucas–Kanade (a 2-D search, not bound to the epipolar line)
-and measures, in vertical strips (Left–Right) or horizontal bands (Up–Left),
-the median offset across the epipolar line; :func:`calibration_faults` calls
-the rig miscalibrated when a strip's median exceeds
+and measures, in vertical strips (Left–Right) or horizontal bands (Up–Left)
+and along a robust line across them, the offset across the epipolar line;
+:func:`calibration_faults` calls the rig miscalibrated when one exceeds
 :data:`MAX_EPIPOLAR_OFFSET_PX`, or when the Left's corners are many and
 almost none is found in the partner (a camera knocked far off). The values
 were chosen on rendered scenes, see ``docs/decisions/001-calibration-health.md``.
@@ -65,7 +65,8 @@ MAX_LINE_SE_PX = 0.07
 STRIPS = 3
 #: With at least this many corners in Left, fewer than this share found
 #: again in a partner means the partner sees another view (a camera turned
-#: far off): a fault. Healthy rendered frames: see the decision record.
+#: far off): a fault. Healthy rendered frames find at least 31 % (the empty
+#: basement; the demo's, the empty and 16 other scenes).
 MIN_CORNERS_JUDGED = 60
 MIN_FOUND_SHARE = 0.1
 #: Nearest depth a match may have, metres (the matchers' default
