@@ -149,7 +149,7 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
     """Turn a capture into points and obstacle points, and decide; in place."""
     from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M
     from bumperlab.bumper.monitor import MIN_3D_POINTS
-    from bumperlab.bumper.pipeline import bumper_decision
+    from bumperlab.bumper.frame import bumper_decision
 
     cfg = out.sensor.config
     cap = out.capture

@@ -190,7 +190,7 @@ class _Clock:
 
 
 def _slow_work(monkeypatch, clock):
-    import bumperlab.bumper.pipeline as bp
+    import bumperlab.bumper.frame as bp
 
     decide = bp.decide
 

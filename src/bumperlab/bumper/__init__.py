@@ -9,8 +9,8 @@ from bumperlab.bumper.cluster import MIN_CLUSTER_POINTS, VOXEL_M, label_clusters
 from bumperlab.bumper.decision import (BumperDecision, Decision, decide, fuse_decisions,
                                        stop_for_faults)
 from bumperlab.bumper.floor import fit_floor, height_above, level_points, remove_floor
+from bumperlab.bumper.frame import bumper_decision
 from bumperlab.bumper.monitor import FaultMonitor, image_faults, point_faults
-from bumperlab.bumper.pipeline import bumper_decision
 from bumperlab.bumper.stopping import sensor_reaction_time, stopping_distance
 from bumperlab.bumper.volume import PATH_MARGIN_M, DetectionVolume, Zone
 

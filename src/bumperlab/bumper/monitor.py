@@ -8,7 +8,7 @@ against each other, :func:`frame_image_faults` runs both on a frame's images;
 identical frames). Every fault is one line starting with its
 class: ``missing:``, ``stale:``, ``frozen:``, ``implausible:``.
 :func:`bumperlab.bumper.decision.stop_for_faults` turns faults into STOP, and
-:func:`bumperlab.bumper.pipeline.bumper_decision` runs the monitor before
+:func:`bumperlab.bumper.frame.bumper_decision` runs the monitor before
 any processing.
 """
 
@@ -579,7 +579,7 @@ class FaultMonitor:
         points : PointCloud or (n, 3) float, optional
         min_points : int, optional
             Replaces the monitor's ``min_points`` for this frame (the
-            bumper's one rule, :func:`bumperlab.bumper.pipeline.bumper_decision`).
+            bumper's one rule, :func:`bumperlab.bumper.frame.bumper_decision`).
 
         Returns
         -------

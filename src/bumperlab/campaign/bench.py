@@ -327,7 +327,7 @@ def run_bench(*, repeats: int = 25) -> dict:
         render / sensor timings, and per figure its scene and repeats
         (:func:`merge_benchmarks`).
     """
-    from bumperlab.bumper.pipeline import bumper_decision
+    from bumperlab.bumper.frame import bumper_decision
     from bumperlab.scenario import Vehicle
     from bumperlab.world.scene import set_ray_threads
 
