@@ -9,7 +9,11 @@ empty presets, with all three sensors, seed 0: the scenes the thresholds were
 chosen on), ``verify`` (drops at 2.5-6 m, other seeds and floor textures; looked at once,
 while the first version of the rule was tried), ``verify2`` (other drops and
 seeds, and empty scenes with all three sensors: run after the numbers were
-fixed, never used to choose them).
+fixed, never used to choose them), ``draws`` (the trinocular three times
+with other noise draws, sensor names ``trinocular``, ``tri-b``, ``tri-c``:
+drops at 2.5, 3 and 3.5 m in the corridor and the open hall, seeds 0-4; the
+surface rule's numbers were chosen on seeds 0-1 and checked on 2-4),
+``empty-draws`` (the same three draws, the four presets empty, seeds 0-5).
 Writes ``OUT_DIR/<scene>/<sensor>.npz`` (points, origin) and
 ``OUT_DIR/<scene>/scenario.json``; prints each sensor's decision.
 """
@@ -39,6 +43,11 @@ def _sc(name, seed, preset, sensors, drop=None, **env):
                            "rig": {"model": "none"}, "sensors": sensors}, source=name)
 
 
+#: The trinocular three times: each name keys its own noise (pipeline.sensor_key).
+DRAWS = [{"kind": "trinocular"}, {"kind": "trinocular", "name": "tri-b"},
+         {"kind": "trinocular", "name": "tri-c"}]
+
+
 def groups():
     return {
         "empty": [_sc(f"empty-{p}-{s}", s, p, [{"kind": "trinocular"}])
@@ -57,6 +66,10 @@ def groups():
                                          ("corridor", 4.0, 4, {}),
                                          ("open-hall", 2.5, 5, {"daylight": True}))]
         + [_sc(f"verify2-empty-{p}-s{s}", s, p, ALL) for p in PRESETS for s in (3, 4)],
+        "draws": [_sc(f"draws-{p}-{d:g}m-s{s}", s, p, DRAWS, d) for p in ("corridor", "open-hall")
+                  for d in (2.5, 3.0, 3.5) for s in range(5)],
+        "empty-draws": [_sc(f"empty-draws-{p}-s{s}", s, p, DRAWS) for p in PRESETS
+                        for s in range(6)],
     }
 
 

@@ -4,12 +4,14 @@ import json
 import subprocess
 import sys
 
+import pytest
 
-def _scenario(tmp_path, preset, *, rig="{model: none}", drop=3.0,
+
+def _scenario(tmp_path, preset, *, rig="{model: none}", drop=3.0, seed=0,
               sensors="{kind: trinocular}, {kind: kinect}, {kind: tof}"):
-    p = tmp_path / f"{preset}.yaml"
-    p.write_text(f"version: 1\nname: dock-{preset}\nenvironment: {{preset: {preset}, "
-                 f"drop_off_m: {drop}}}\nrig: {rig}\nsensors: [{sensors}]\n")
+    p = tmp_path / f"{preset}-{seed}.yaml"
+    p.write_text(f"version: 1\nname: dock-{preset}\nseed: {seed}\nenvironment: {{preset: "
+                 f"{preset}, drop_off_m: {drop}}}\nrig: {rig}\nsensors: [{sensors}]\n")
     return p
 
 
@@ -35,6 +37,24 @@ def test_a_drop_off_at_3_m_is_not_clear(tmp_path):
         assert 3.0 <= bumper["nearest_obstacle_m"] <= 3.3
     assert res["sensors"]["tof"]["bumper"]["decision"] == "stop"
     assert res["bumper"]["decision"] == "stop"
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_trinocular_sees_the_drop_off_on_other_noise_draws(tmp_path, seed):
+    """The same corridor dock (edge at 3 m) with the seeds 1 and 2 (other
+    camera noise, other RANSAC draws): the trinocular still STOPs for the
+    drop-off near 3 m. It sees the lower ground only along a few of its edges
+    (57 and 29 rays onto it; 15 make a gap), each a narrow line of crossings
+    (9490ae0's rule, which wanted 3 of 6 strips across the path: CLEAR for
+    both; baafd19: no drop_off_m, exit 2)."""
+    r = _run("run", _scenario(tmp_path, "corridor", seed=seed, sensors="{kind: trinocular}"),
+             "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    bumper = json.loads((tmp_path / "o" / "results.json").read_text())[
+        "sensors"]["trinocular"]["bumper"]
+    assert bumper["decision"] == "stop", bumper
+    assert "floor missing/drop-off at x ≈ 3." in bumper["reason"], bumper
+    assert 3.0 <= bumper["nearest_obstacle_m"] <= 3.3
 
 
 def test_a_drop_off_in_the_open_hall_stops_the_trinocular_bumper(tmp_path):

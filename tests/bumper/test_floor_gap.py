@@ -1,5 +1,7 @@
 """Drop-offs: missing floor in the path (bumperlab.bumper.floor_gap) on synthetic clouds."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -101,11 +103,42 @@ def test_no_floor_points_on_a_plain_floor_is_no_drop():
 
 def test_scattered_mismatches_below_the_floor_are_no_drop():
     """40 points scattered below the floor (stereo mismatches) in one strip of
-    the path: neither enough nor across the path."""
+    the path: no 15 of them at one depth (no lower surface)."""
     rng = np.random.default_rng(6)
     low = np.column_stack([rng.uniform(5.0, 9.0, 40), rng.uniform(0.0, 0.2, 40),
                            rng.uniform(-1.5, -0.4, 40)])
     assert _decide(np.vstack([_floor(rng, 2000, (1.9, 3.5)), low])).decision is Decision.CLEAR
+
+
+def test_mismatches_across_the_path_at_scattered_depths_are_no_drop():
+    """60 mismatches below the floor beyond where it is seen, across the whole
+    path (all 6 strips) but at depths from 0.4 to 2.4 m: no lower surface, no
+    drop."""
+    rng = np.random.default_rng(8)
+    low = np.column_stack([rng.uniform(5.0, 9.0, 60), rng.uniform(-1.5, 1.5, 60),
+                           rng.uniform(-2.4, -0.4, 60)])
+    assert _decide(np.vstack([_floor(rng, 2000, (1.9, 3.5)), low])).decision is Decision.CLEAR
+
+
+def test_a_drop_seen_along_two_lines_of_the_lower_ground_stops():
+    """What the trinocular sees past a corridor's dock edge at 3 m: the lower
+    ground 1.2 m down only along two of its edges running along the path (the
+    left wall's foot and one tile joint), 40 points each, 6-10 m out: their
+    rays cross the floor plane in two narrow lines, 2 of the 6 strips. STOP
+    for the drop at 3 m (9490ae0's rule wanted 3 strips: CLEAR)."""
+    rng = np.random.default_rng(9)
+    lines = []
+    for y_ground in (-1.45, 0.3):
+        x = rng.uniform(7.0, 9.9, 40)
+        lines.append(np.column_stack([x, y_ground + rng.normal(0, 0.01, 40),
+                                      -1.2 + rng.normal(0, 0.03, 40)]))
+    pts = np.vstack([_floor(rng, 3000, (1.9, 3.0))] + lines)
+    d = _decide(pts)
+    assert d.decision is Decision.STOP
+    assert "drop-off at x ≈ 3." in d.reason
+    depth = float(re.search(r"one surface ([0-9.]+) m below", d.reason).group(1))
+    assert depth == pytest.approx(1.2, abs=0.05)
+    assert 3.0 <= d.nearest_obstacle_m <= 3.3
 
 
 def test_floor_crossings_lie_where_the_rays_pass_the_floor():

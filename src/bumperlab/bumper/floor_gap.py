@@ -12,15 +12,19 @@ Three other things put points below a floor, and the rule keeps them apart:
   lies at −h below the same (x, y), and the floor is there, seen with its own
   texture at the crossings. A point below the floor whose mirror image above
   it is in the cloud is dropped (:data:`MIRROR_TOL_M`, :data:`MIRROR_TOL_REL`);
-- stereo mismatches scatter a few points below the floor;
-- a floor is missing over a whole band across the path (the dock edge runs
-  across the room), beyond which the sensor sees no floor of its own.
+- stereo mismatches scatter a few points below the floor, at scattered
+  depths;
+- beyond a missing floor the rays meet one lower surface (the ground below a
+  dock, a pit's bottom), so their points lie at one depth below the plane.
 
 A gap is reported at the nearest ``x_e`` (steps of :data:`EDGE_STEP_M`)
 beyond which, in the path's footprint, at least :data:`MIN_GAP_POINTS` rays
-cross the floor plane and go on below it (:data:`GAP_DEPTH_M`), at least
-:data:`GAP_RATIO` times the floor points seen beyond ``x_e``, spread over at
-least :data:`MIN_COLUMNS` of the :data:`COLUMNS` strips across the path.
+cross the floor plane and go on below it (:data:`GAP_DEPTH_M`) to points
+within :data:`SURFACE_BAND_M` of one depth, and the rays through the floor
+there are at least :data:`GAP_RATIO` times the floor points seen beyond
+``x_e``. How far across the path they reach is no criterion: stereo sees the
+lower ground only along a few of its edges (tile joints, a wall's foot), each
+a narrow line of crossings, and a hole under one wheel is a hazard too.
 No evidence (a plain floor that stereo does not see, a floor below the view)
 is no gap: the coverage rules judge what a sensor does not see.
 
@@ -58,15 +62,18 @@ MIRROR_TOL_M = 0.1
 MIRROR_TOL_REL = 0.03
 #: Candidate edge positions are this far apart along x, metres.
 EDGE_STEP_M = 0.1
-#: Fewest rays through the floor beyond the edge that make a gap.
-MIN_GAP_POINTS = 30
 #: Rays through the floor beyond the edge per floor point seen there.
 GAP_RATIO = 3.0
-#: Strips across the path, and how many of them the rays through the floor
-#: must reach (each with at least :data:`MIN_COLUMN_POINTS`).
+#: Fewest rays through the floor beyond the edge, onto one surface, that make
+#: a gap.
+MIN_GAP_POINTS = 15
+#: Depth band, metres, that holds the points of one lower surface (a level
+#: ground 6-10 m from a stereo camera, with its depth noise).
+SURFACE_BAND_M = 0.2
+#: Strips across the path for a depth camera's missing returns, and how many
+#: of them a window with no return must cover.
 COLUMNS = 6
 MIN_COLUMNS = 3
-MIN_COLUMN_POINTS = 2
 #: A depth camera's floor cells are judged up to this fraction of its range.
 RANGE_FRACTION = 0.95
 #: Length along x of a window with no return that makes a gap, metres
@@ -76,7 +83,7 @@ WINDOW_M = 0.4
 
 def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
                     plane: np.ndarray, *, depth_m: float = GAP_DEPTH_M,
-                    floor_margin_m: float = 0.05) -> np.ndarray:
+                    floor_margin_m: float = 0.05, with_height: bool = False):
     """Where the rays to points below the floor cross the floor plane.
 
     Parameters
@@ -94,6 +101,8 @@ def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
     floor_margin_m : float
         Points more than this above the plane are the candidates for mirror
         images, metres.
+    with_height : bool
+        Also return the heights of those points above the plane.
 
     Returns
     -------
@@ -101,6 +110,9 @@ def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
         The crossings (on the plane) of the rays to points more than
         ``depth_m`` below it that are no mirror image of a point above it;
         empty when the origin is not above the plane.
+    (m,) float
+        With ``with_height`` only: those points' heights above the plane
+        (negative), metres.
     """
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     h = np.asarray(height, dtype=float).reshape(-1)
@@ -108,7 +120,7 @@ def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
     h_o = float(height_above(o[None], plane)[0])
     below = h < -float(depth_m)
     if not (h_o > 0 and below.any()):
-        return np.zeros((0, 3))
+        return (np.zeros((0, 3)), np.zeros(0)) if with_height else np.zeros((0, 3))
     low, h_low = p[below], h[below]
     # the mirror position of a low point: reflected through the plane
     mirror = low - 2.0 * h_low[:, None] * np.asarray(plane[:3], dtype=float)
@@ -123,7 +135,8 @@ def floor_crossings(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
         keep = ~(dist <= tol)
         low, h_low = low[keep], h_low[keep]
     t = h_o / (h_o - h_low)
-    return o + t[:, None] * (low - o)
+    c = o + t[:, None] * (low - o)
+    return (c, h_low) if with_height else c
 
 
 def missing_returns(points: np.ndarray, height: np.ndarray, origin: np.ndarray,
@@ -248,35 +261,39 @@ def floor_gap(points: np.ndarray, height: np.ndarray, origin: np.ndarray, plane:
 def _rays_through(points, height, origin, plane, volume) -> BumperDecision | None:
     """The rays-through-the-floor rule of the module notes."""
     p = np.asarray(points, dtype=float).reshape(-1, 3)
-    c = floor_crossings(p, height, origin, plane, floor_margin_m=volume.floor_margin_m)
+    c, h_low = floor_crossings(p, height, origin, plane, floor_margin_m=volume.floor_margin_m,
+                               with_height=True)
     half = 0.5 * volume.path_width_m
     x0, x1 = volume.front_x_m, volume.slow_end_x_m
 
     def in_path(q):
         return (np.abs(q[:, 1] - volume.center_y_m) <= half) & (q[:, 0] >= x0) & (q[:, 0] <= x1)
 
-    c = c[in_path(c)]
+    keep = in_path(c)
+    c, h_low = c[keep], h_low[keep]
     if len(c) < MIN_GAP_POINTS:
         return None
     on_floor = np.abs(np.asarray(height, dtype=float)) <= volume.floor_margin_m
     floor_x = np.sort(p[on_floor & in_path(p), 0])
-    gap_x = np.sort(c[:, 0])
+    order = np.argsort(c[:, 0], kind="stable")
+    gap_x, gap_h = c[order, 0], h_low[order]
     edges = np.arange(x0, x1, EDGE_STEP_M)
-    n_gap = len(gap_x) - np.searchsorted(gap_x, edges)
+    first = np.searchsorted(gap_x, edges)
+    n_gap = len(gap_x) - first
     n_floor = len(floor_x) - np.searchsorted(floor_x, edges)
-    column = np.clip(((c[:, 1] - volume.center_y_m + half) / volume.path_width_m
-                      * COLUMNS).astype(int), 0, COLUMNS - 1)
-    columns = np.zeros(len(edges), int)
-    for k in range(COLUMNS):       # a strip reaches past x_e with its 2nd-farthest crossing
-        xs = np.sort(c[column == k, 0])
-        if len(xs) >= MIN_COLUMN_POINTS:
-            columns += edges <= xs[-MIN_COLUMN_POINTS]
-    found = (n_gap >= MIN_GAP_POINTS) & (n_gap >= GAP_RATIO * n_floor) & (columns >= MIN_COLUMNS)
+    surface = np.zeros(len(edges), int)
+    depth = np.zeros(len(edges))
+    for k in np.flatnonzero((n_gap >= MIN_GAP_POINTS) & (n_gap >= GAP_RATIO * n_floor)):
+        # the most points beyond edges[k] within one depth band: one lower surface
+        hs = np.sort(gap_h[first[k]:])
+        inside = np.searchsorted(hs, hs + SURFACE_BAND_M, side="right") - np.arange(len(hs))
+        j = int(np.argmax(inside))
+        surface[k], depth[k] = inside[j], -float(np.median(hs[j:j + inside[j]]))
+    found = surface >= MIN_GAP_POINTS
     if not found.any():
         return None
     k = int(np.argmax(found))
-    beyond = gap_x[gap_x >= edges[k]]
-    edge_x = float(np.percentile(beyond, 5.0))
-    return _gap_decision(volume, edge_x, f"{int(n_gap[k])} ray(s) pass through the floor "
-                         f"beyond x = {edges[k]:.2f} m across {int(columns[k])} of {COLUMNS} "
-                         f"strips of the path, {int(n_floor[k])} floor point(s) there")
+    edge_x = float(np.percentile(gap_x[first[k]:], 5.0))
+    return _gap_decision(volume, edge_x, f"{int(surface[k])} of {int(n_gap[k])} ray(s) through "
+                         f"the floor beyond x = {edges[k]:.2f} m meet one surface "
+                         f"{depth[k]:.2f} m below it, {int(n_floor[k])} floor point(s) there")
