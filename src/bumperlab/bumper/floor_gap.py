@@ -6,16 +6,15 @@ floor. Such a ray crosses the floor plane where the floor is missing, so the
 crossing ``c = o + t·(p − o)`` (``o`` the sensor's origin, ``t`` where the
 ray's height above the plane is 0) is the evidence, not the point itself.
 
-Three other things put points below a floor, and the rule keeps them apart:
+Two other things put points below a floor, and the rule keeps them apart:
 
 - a glossy floor mirrors the scene: the reflection of a point at height h
   lies at −h below the same (x, y), and the floor is there, seen with its own
   texture at the crossings. A point below the floor whose mirror image above
   it is in the cloud is dropped (:data:`MIRROR_TOL_M`, :data:`MIRROR_TOL_REL`);
 - stereo mismatches scatter a few points below the floor, at scattered
-  depths;
-- beyond a missing floor the rays meet one lower surface (the ground below a
-  dock, a pit's bottom), so their points lie at one depth below the plane.
+  depths, whereas beyond a missing floor the rays meet one lower surface (the
+  ground below a dock, a pit's bottom): their points lie at one depth.
 
 A gap is reported at the nearest ``x_e`` (steps of :data:`EDGE_STEP_M`)
 beyond which, in the path's footprint, at least :data:`MIN_GAP_POINTS` rays
