@@ -54,7 +54,7 @@ def scenario(preset, distance_m, seed, camera=None, key=None, angle=0.0):
 
 def one_row(preset, distance_m, seed, camera=None, key=None, angle=0.0) -> dict:
     from bumperlab import pipeline
-    from bumperlab.bumper import monitor
+    from bumperlab.bumper import image_checks
     from bumperlab.bumper.calibration import epipolar_offsets
 
     sc = scenario(preset, distance_m, seed, camera, key, angle)
@@ -72,9 +72,9 @@ def one_row(preset, distance_m, seed, camera=None, key=None, angle=0.0) -> dict:
     tprs = [entry["objects"][k]["tpr"] for k in ITEMS if k in entry["objects"]]
     tprs = [t for t in tprs if t is not None]
     without = entry["bumper"]
-    # with the check: the bumper's image checks (monitor.frame_image_faults)
+    # with the check: the bumper's image checks (image_checks.frame_image_faults)
     # come before any processing; a fault is STOP, else the decision is as above
-    faults = monitor.frame_image_faults(out.capture)
+    faults = image_checks.frame_image_faults(out.capture)
     decision = ("stop", "sensor fault: " + faults[0]) if faults else (without["decision"],
                                                                        without["reason"])
     return {"preset": preset, "distance_m": distance_m, "seed": seed,
@@ -96,7 +96,7 @@ def _tag(preset, distance_m, seed, camera, key, angle) -> str:
 def rejudge(path: Path, images: Path) -> None:
     """Judge each row's kept images again with the check as it is now
     (rates and the decision without the check do not depend on it)."""
-    from bumperlab.bumper import monitor
+    from bumperlab.bumper import image_checks
     from bumperlab.bumper.calibration import epipolar_offsets
     from bumperlab.geometry import PinholeCamera
     from bumperlab.sensors.base import CameraImage, StereoCapture
@@ -107,7 +107,7 @@ def rejudge(path: Path, images: Path) -> None:
         z = np.load(images / (_tag(r["preset"], r["distance_m"], r["seed"], r["camera"],
                                    r["key"], r["angle_deg"]) + ".npz"))
         cap = StereoCapture({k: CameraImage(z[k], cam, np.eye(4)) for k in z.files}, 0.2, 0.2)
-        faults = monitor.frame_image_faults(cap)
+        faults = image_checks.frame_image_faults(cap)
         r["decision"], r["reason"] = (("stop", "sensor fault: " + faults[0]) if faults else
                                       (r["decision_without_check"], r["reason_without_check"]))
         r["offsets"] = {po.pair: {"strips_px": po.strip_px, "line_px": po.line_px,
@@ -215,9 +215,9 @@ def healthy() -> None:
     """Per healthy scene: the check's largest offset and the largest share of
     salt-and-pepper pixels of its camera images (same images as ``bumperlab run``)."""
     from bumperlab import pipeline
-    from bumperlab.bumper import monitor
+    from bumperlab.bumper import image_checks
     from bumperlab.bumper.calibration import MAX_EPIPOLAR_OFFSET_PX, epipolar_offsets
-    from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION, impulse_fraction
+    from bumperlab.bumper.image_checks import MAX_IMPULSE_FRACTION, impulse_fraction
 
     print("| set | scene | largest offset, px | faults | largest salt-and-pepper share |")
     print("|---|---|---|---|---|")
@@ -233,7 +233,7 @@ def healthy() -> None:
                     if np.isfinite(po.offset_px)]
             off = max(offs, default=float("nan"))
             share = max(impulse_fraction(c.image) for c in cap.images.values())
-            faults = monitor.frame_image_faults(cap)
+            faults = image_checks.frame_image_faults(cap)
             w = worst.setdefault(name, [0.0, 0.0, 0])
             w[0], w[1], w[2] = max(w[0], off), max(w[1], share), w[2] + bool(faults)
             print(f"| {name} | {sc.name} | {off:.2f} | {len(faults)} | {share:.4%} |", flush=True)

@@ -4,7 +4,8 @@ import cv2
 import numpy as np
 import pytest
 
-from bumperlab.bumper.monitor import FaultMonitor, frame_image_faults
+from bumperlab.bumper.image_checks import frame_image_faults
+from bumperlab.bumper.monitor import FaultMonitor
 from bumperlab.geometry import PinholeCamera
 from bumperlab.sensors.base import CameraImage, StereoCapture
 

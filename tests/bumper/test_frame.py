@@ -279,7 +279,7 @@ def test_a_rendered_left_lens_covered_over_its_centre_is_a_fault():
     # finds ~700 points, none on the rig, and said CLEAR
     from dataclasses import replace
 
-    from bumperlab.bumper.monitor import texture_faults
+    from bumperlab.bumper.image_checks import texture_faults
     from bumperlab.pipeline import build, capture_all
     from bumperlab.scenario import parse_scenario
 

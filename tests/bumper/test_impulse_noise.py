@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from bumperlab.bumper.monitor import FaultMonitor, frame_image_faults, image_faults
+from bumperlab.bumper.image_checks import frame_image_faults, image_faults
+from bumperlab.bumper.monitor import FaultMonitor
 
 
 def impulse_fraction(image):
     # imported here: the monitor's checks below fail (not error) on the code before it
-    from bumperlab.bumper.impulse_noise import impulse_fraction as fraction
+    from bumperlab.bumper.image_checks import impulse_fraction as fraction
 
     return fraction(image)
 
@@ -51,7 +52,7 @@ def test_salt_and_pepper_noise_is_implausible(share):
 
 
 def test_a_few_hot_pixels_are_tolerated():
-    from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION
+    from bumperlab.bumper.image_checks import MAX_IMPULSE_FRACTION
 
     rng = np.random.default_rng(2)
     img = _scene_image(rng)

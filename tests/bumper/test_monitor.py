@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from bumperlab.bumper.monitor import (FaultMonitor, age_faults, coverage_faults,
-                                      frame_image_faults, image_faults, named_images,
-                                      point_faults, texture_faults)
+from bumperlab.bumper.image_checks import (frame_image_faults, image_faults, named_images,
+                                           texture_faults)
+from bumperlab.bumper.monitor import FaultMonitor, age_faults, coverage_faults, point_faults
 from bumperlab.geometry import PinholeCamera, PointCloud
 from bumperlab.sensors.base import CameraImage, StereoCapture
 

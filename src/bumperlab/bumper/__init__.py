@@ -10,7 +10,8 @@ from bumperlab.bumper.decision import (BumperDecision, Decision, decide, fuse_de
                                        stop_for_faults)
 from bumperlab.bumper.floor import fit_floor, height_above, level_points, remove_floor
 from bumperlab.bumper.frame import bumper_decision
-from bumperlab.bumper.monitor import FaultMonitor, image_faults, point_faults
+from bumperlab.bumper.image_checks import image_faults
+from bumperlab.bumper.monitor import FaultMonitor, point_faults
 from bumperlab.bumper.stopping import sensor_reaction_time, stopping_distance
 from bumperlab.bumper.volume import PATH_MARGIN_M, DetectionVolume, Zone
 

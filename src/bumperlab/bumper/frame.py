@@ -12,8 +12,8 @@ from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
 from bumperlab.bumper.floor_gap import floor_gap
 from bumperlab.bumper.freshness import decision_age_faults
-from bumperlab.bumper.monitor import (MIN_3D_POINTS, FaultMonitor, age_faults,
-                                      frame_image_faults, point_faults)
+from bumperlab.bumper.image_checks import frame_image_faults
+from bumperlab.bumper.monitor import MIN_3D_POINTS, FaultMonitor, age_faults, point_faults
 from bumperlab.bumper.stopping import from_vehicle
 from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
