@@ -241,6 +241,37 @@ class StereoCamera(Sensor):
             fbs.append(self._camera.fy * self.baseline_lu_m)
         return max([near] + [fb / (int(n) - 1) for fb in fbs])
 
+    def in_view(self, points: np.ndarray) -> np.ndarray:
+        """Which vehicle-frame points the matcher can measure: inside the Left
+        image and inside the image of a camera it is matched with (Right for
+        the horizontal pair, Up for the vertical one; either with ``both``).
+
+        A point only Left sees has no match, so no depth: near the edge of
+        Left's image facing away from the partner lies a strip f·B/Z pixels
+        wide that Left sees and the matcher never measures (a stereo pair
+        yawed 26° right saw the path's left edge at its stop zone's end only
+        with Left). Calibrated poses, as the matcher assumes them.
+
+        Parameters
+        ----------
+        points : (n, 3) float
+            Vehicle frame, metres.
+
+        Returns
+        -------
+        (n,) bool
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        pairs = getattr(self.config, "pairs", "horizontal")
+        partners = [name for name, used in (("right", pairs in ("both", "horizontal")),
+                                            ("up", pairs in ("both", "vertical")))
+                    if used and name in self._poses]
+        matched = np.zeros(len(p), bool)
+        for name in partners:
+            T = self._poses[name]
+            matched |= self._camera.in_image((p - T[:3, 3]) @ T[:3, :3])
+        return super().in_view(p) & matched
+
     @property
     def angular_resolution(self) -> tuple[float, float]:
         """(1/fx, 1/fy) radians: the angle between neighbouring pixels on the axis."""
