@@ -78,9 +78,12 @@ def checked_mask(result, n: int, what: str) -> tuple[np.ndarray | None, list[str
 
 def checked_distance(result, n: int, what: str) -> tuple[np.ndarray | None, list[str]]:
     """A callback's per-point distance, or the fault it is (as :func:`checked_mask`:
-    a real array of shape (n,), no NaN; inf is allowed: never reached)."""
+    a real array of shape (n,), no NaN; inf is allowed: never reached). Only
+    real numbers are taken: text (``"5"``), complex numbers or bools would
+    be read as distances by a float conversion."""
     try:
-        arr = np.asarray(result, dtype=float)
+        raw = np.asarray(result)
+        arr = raw.astype(float) if raw.dtype.kind in "iuf" else None
     except (TypeError, ValueError):
         arr = None
     if arr is None or arr.shape != (n,) or np.isnan(arr).any():
