@@ -216,6 +216,77 @@ def _is_surface(heights: np.ndarray, threshold_m: float) -> bool:
     return on > np.count_nonzero(np.abs(heights - threshold_m) < half)
 
 
+#: Share of a plane's inliers, nearest the pivot first, that give the floor
+#: near the sensor in :func:`_near_floor_if_bent`.
+NEAR_SHARE = 0.2
+#: Fewest near inliers fitted alone (fewer: the anchor rule judges the plane).
+NEAR_MIN_POINTS = 10
+#: Standard errors of the near floor's prediction a point must lie above it,
+#: beyond the inlier threshold, to count as a raised surface there.
+NEAR_SIGMAS = 3.0
+
+
+def _near_floor_if_bent(cand: np.ndarray, plane: np.ndarray, *, threshold_m: float,
+                        min_points: int, prior_height_m: float, max_tilt_rad: float,
+                        max_offset_m: float) -> np.ndarray | None:
+    """The floor nearest the sensor, when the chosen plane bends up onto a step.
+
+    A plane tilted up within the tolerance can hold the floor near the sensor
+    and, farther on, the top of a low plate or step that covers the rest of
+    the view: nothing lies under it, so the lowest-surface rules do not
+    apply, and the plate (6 cm over the whole view from 4 m on) is taken for
+    floor. A real floor continues the plane of its nearest part; a step does
+    not. So the nearest of the inliers where the plane keeps within
+    ``max_offset_m`` of the prior (its anchor) are fitted alone: as many as
+    :data:`NEAR_SHARE` of all inliers, or all the anchored ones if fewer, at
+    least :data:`NEAR_MIN_POINTS`; and when at least ``min_points`` of the
+    farther inliers lie above that near plane by more than ``threshold_m``
+    plus :data:`NEAR_SIGMAS` standard errors of its prediction there (its
+    residual spread, extrapolated along the distance from the pivot), the
+    near plane is the floor (the prior, when the near plane does not keep to it).
+
+    Parameters
+    ----------
+    cand : (m, 3) float
+        Candidate points about the pivot, metres.
+    plane : (4,) float
+        The chosen plane, same frame.
+    threshold_m, min_points, prior_height_m, max_tilt_rad, max_offset_m
+        As :func:`fit_floor`.
+
+    Returns
+    -------
+    (4,) float or None
+        The near plane (or the prior), or None when the chosen plane continues it.
+    """
+    inl = np.compress(np.abs(height_above(cand, plane)) < threshold_m, cand, axis=0)
+    need = max(3, int(min_points))
+    # the plane's own height above the prior at each inlier: where it is
+    # within the offset tolerance, the floor the mount expects (the anchor)
+    rise = (inl[:, 2] - prior_height_m) - height_above(inl, plane)
+    anchored = np.flatnonzero(np.abs(rise) <= max_offset_m)
+    n_near = min(math.ceil(NEAR_SHARE * len(inl)), len(anchored))
+    if n_near < NEAR_MIN_POINTS or len(inl) - n_near < need:
+        return None
+    r = np.hypot(inl[:, 0], inl[:, 1])
+    near_idx = anchored[np.argsort(r[anchored], kind="stable")[:n_near]]
+    is_near = np.zeros(len(inl), bool)
+    is_near[near_idx] = True
+    near_pts, far_pts = inl[is_near], inl[~is_near]
+    near = _refine(near_pts)
+    r_near, r_far = r[is_near], r[~is_near]
+    sigma = float(np.std(height_above(near_pts, near)))
+    spread = float(np.sum((r_near - r_near.mean()) ** 2))
+    se = sigma * np.sqrt(1.0 / n_near + (r_far - r_near.mean()) ** 2 / max(spread, 1e-12))
+    raised = height_above(far_pts, near) > threshold_m + NEAR_SIGMAS * se
+    if int(np.count_nonzero(raised)) < need:
+        return None
+    if not _admissible(near[None, :3], near[3:], prior_height_m=prior_height_m,
+                       max_tilt_rad=max_tilt_rad, max_offset_m=max_offset_m)[0]:
+        return prior_plane(prior_height_m)     # bent, and its near part no floor either
+    return near
+
+
 def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: float = 0.0,
               pivot_xy=(0.0, 0.0), iterations: int = 64, max_tilt_deg: float = MAX_TILT_DEG,
               max_offset_m: float = MAX_OFFSET_M, inlier_threshold_m: float = 0.02,
@@ -334,6 +405,18 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
             score_points=score_points, _depth=_depth + 1)
         if n_lower and _is_surface(height_above(cand, lower), thr):
             plane = lower
+            n_inliers = int(np.count_nonzero(np.abs(height_above(cand, plane)) < thr))
+    if _depth == 0:
+        # the anchor rule on the final plane, counted on every candidate (the
+        # hypotheses were judged on a sample: 47 anchored inliers passed for 50)
+        if not _anchor_ok(height_above(cand, plane), cand_prior, threshold_m=thr,
+                          anchor_m=max_offset_m, need=min_floor_points):
+            return prior, 0
+        near = _near_floor_if_bent(cand, plane, threshold_m=thr, min_points=min_floor_points,
+                                   prior_height_m=prior_height_m, max_tilt_rad=max_tilt,
+                                   max_offset_m=max_offset_m)
+        if near is not None:
+            plane = near
             n_inliers = int(np.count_nonzero(np.abs(height_above(cand, plane)) < thr))
     plane = plane.copy()
     plane[3] -= plane[:2] @ pivot                                   # back to the vehicle frame
