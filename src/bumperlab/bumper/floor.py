@@ -242,7 +242,7 @@ def _near_floor_if_bent(cand: np.ndarray, plane: np.ndarray, *, threshold_m: flo
     least :data:`NEAR_MIN_POINTS`; and when at least ``min_points`` of the
     farther inliers lie above that near plane by more than ``threshold_m``
     plus :data:`NEAR_SIGMAS` standard errors of its prediction there (its
-    residual spread, extrapolated along the distance from the pivot), the
+    residual spread, extrapolated as a least-squares plane's is), the
     near plane is the floor (the prior, when the near plane does not keep to it).
 
     Parameters
@@ -274,10 +274,17 @@ def _near_floor_if_bent(cand: np.ndarray, plane: np.ndarray, *, threshold_m: flo
     is_near[near_idx] = True
     near_pts, far_pts = inl[is_near], inl[~is_near]
     near = _refine(near_pts)
-    r_near, r_far = r[is_near], r[~is_near]
+    # the standard error of the near plane's height at each far point (a
+    # least-squares plane over (x, y): σ²·(1/n + qᵀ S⁻¹ q), q about the near centroid)
     sigma = float(np.std(height_above(near_pts, near)))
-    spread = float(np.sum((r_near - r_near.mean()) ** 2))
-    se = sigma * np.sqrt(1.0 / n_near + (r_far - r_near.mean()) ** 2 / max(spread, 1e-12))
+    centre = near_pts[:, :2].mean(axis=0)
+    q_near = near_pts[:, :2] - centre
+    try:
+        s_inv = np.linalg.inv(q_near.T @ q_near)
+    except np.linalg.LinAlgError:
+        return None
+    q_far = far_pts[:, :2] - centre
+    se = sigma * np.sqrt(1.0 / n_near + np.einsum("ij,jk,ik->i", q_far, s_inv, q_far))
     raised = height_above(far_pts, near) > threshold_m + NEAR_SIGMAS * se
     if int(np.count_nonzero(raised)) < need:
         return None
