@@ -13,7 +13,7 @@ moves it. The numbers come from that physics (decision 003): a wall, a box
 top or a pallet's deck 6 cm up is never admissible as a level floor.
 
 Within the tolerance a tilted plane can still pass through a low plate's top
-a few metres ahead, and the plate may hold more points than the floor; three
+a few metres ahead, and the plate may hold more points than the floor; four
 rules keep such a plane from being the floor:
 
 - the floor is the lowest surface: a hypothesis scores its inliers minus
@@ -27,7 +27,12 @@ rules keep such a plane from being the floor:
   one of its inliers must also hold ``min_floor_points`` inliers where it
   lies within that tolerance of the prior (it is seen where it meets the
   floor the mount expects); a deck seen on its own, over a floor too plain to
-  give points, is no floor.
+  give points, is no floor (judged again, on every candidate, for the plane
+  returned);
+- a plane bent up from the floor near the sensor onto a low plate or step
+  that covers the rest of the view (nothing under it for the first rule) is
+  no floor: the floor near the sensor, fitted alone, is
+  (:func:`_near_floor_if_bent`).
 
 The best plane is refined by least squares (total least squares, SVD) on its
 inliers, as long as the refined plane keeps to the same rules. With fewer than
