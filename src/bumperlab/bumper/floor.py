@@ -273,8 +273,8 @@ def _near_floor_if_bent(cand: np.ndarray, plane: np.ndarray, *, threshold_m: flo
     n_near = min(math.ceil(NEAR_SHARE * len(inl)), len(anchored))
     if n_near < NEAR_MIN_POINTS or len(inl) - n_near < need:
         return None
-    r = np.hypot(inl[:, 0], inl[:, 1])
-    near_idx = anchored[np.argsort(r[anchored], kind="stable")[:n_near]]
+    r2 = inl[anchored, 0] ** 2 + inl[anchored, 1] ** 2       # squared distance from the pivot
+    near_idx = anchored[np.argpartition(r2, n_near - 1)[:n_near]]
     is_near = np.zeros(len(inl), bool)
     is_near[near_idx] = True
     near_pts, far_pts = inl[is_near], inl[~is_near]
@@ -288,8 +288,9 @@ def _near_floor_if_bent(cand: np.ndarray, plane: np.ndarray, *, threshold_m: flo
         s_inv = np.linalg.inv(q_near.T @ q_near)
     except np.linalg.LinAlgError:
         return None
-    q_far = far_pts[:, :2] - centre
-    se = sigma * np.sqrt(1.0 / n_near + np.einsum("ij,jk,ik->i", q_far, s_inv, q_far))
+    qx, qy = far_pts[:, 0] - centre[0], far_pts[:, 1] - centre[1]
+    quad = s_inv[0, 0] * qx * qx + 2.0 * s_inv[0, 1] * qx * qy + s_inv[1, 1] * qy * qy
+    se = sigma * np.sqrt(1.0 / n_near + quad)
     raised = height_above(far_pts, near) > threshold_m + NEAR_SIGMAS * se
     if int(np.count_nonzero(raised)) < need:
         return None
