@@ -17,18 +17,18 @@ from bumperlab.geometry import PinholeCamera, make_pose
 from bumperlab.rig.primitives import Box, pose_tuple
 from bumperlab.scenario import KinectConfig
 from bumperlab.sensors import make_sensor
-from bumperlab.sensors.kinect import (
+from bumperlab.sensors.kinect import Kinect, expose, khoshelham_sigma
+from bumperlab.sensors.kinect_matching import (
     MIN_SEGMENT_PX,
-    REFERENCE_DEPTH_M,
     SEGMENT_MAX_DIFF_PX,
-    DotPattern,
-    Kinect,
     disparity_to_depth,
-    dot_pattern,
-    expose,
     filter_small_segments,
-    khoshelham_sigma,
     match_reference,
+)
+from bumperlab.sensors.kinect_pattern import (
+    REFERENCE_DEPTH_M,
+    DotPattern,
+    dot_pattern,
     reference_image,
     render_pattern,
 )

@@ -1,108 +1,36 @@
 """Microsoft Kinect (v1), simulated from how it measures: structured light.
 
-How the model works
--------------------
 An IR projector sits ``baseline_m`` (7.5 cm) to the right of the IR camera
 (optical +x), looks the same way and throws a fixed pseudo-random dot pattern
-into the scene. The simulation
+into the scene. :meth:`Kinect.measure`
 
 1. casts one ray per IR-camera pixel (640x480, f = 580 px, 57.8° x 44.9°);
 2. casts a ray from the projector to every hit point: where it is blocked, or
    the surface faces away from the projector, no dot lands (projector shadow);
-3. renders the IR image: each pixel integrates the pattern over its footprint
-   (4x4 sub-samples on the tangent plane of the hit) as the projector would
-   paint it there, scaled by IR reflectance (:func:`albedo_at`, band "ir"),
-   the cosine of incidence and 1/r² from the projector, multiplied by laser
-   speckle (a gamma-distributed factor per pixel), plus the ambient infrared
-   ``Scene.ambient_ir`` (daylight) on the same surface; the camera counts
-   photo-electrons with shot noise, read noise, a full well and a 10-bit ADC
-   at a fixed exposure, so daylight floods the sensor and drowns the dots;
-4. matches the IR image against the stored reference image (the pattern as
-   the camera sees it on a plane at ``REFERENCE_DEPTH_M``, noise-free, as the
-   device stores it) along the rows with a 9x9 zero-mean normalised
-   cross-correlation (ZNCC), over the integer disparities of depths from
-   ``SEARCH_NEAR``·min to ``SEARCH_FAR``·max of the range (beyond it, so that
-   a surface just outside the range is matched and then dropped rather than
-   taken for the edge of the search), refines the peak to sub-pixel with a
-   three-point Gaussian fit and quantises it to 1/8 px;
-5. keeps a pixel only if the correlation peak is strong (``MIN_ZNCC``), unique
-   (``UNIQUENESS``: the best cost 1 − ZNCC beats the best one outside the
-   peak's neighbours by that ratio), inside the search range and the range
-   limits. Windows that straddle two depths, fall in a projector shadow, on a
-   black or saturated surface or beyond the range correlate weakly and drop
-   out by themselves: the sensor never learns where a depth edge is;
-6. invalidates small depth segments (:func:`filter_small_segments`): a
-   4-connected region of valid pixels whose neighbouring disparities differ
-   by at most ``SEGMENT_MAX_DIFF_PX`` and that holds fewer than
-   ``MIN_SEGMENT_PX`` pixels is dropped, as a block matcher's speckle filter
-   does. The test looks at the disparity image only, never at what a ray hit.
+3. renders the IR image: the pattern over each pixel's footprint
+   (:mod:`bumperlab.sensors.kinect_pattern`), scaled by IR reflectance
+   (:func:`albedo_at`, band "ir"), the cosine of incidence and 1/r² from the
+   projector, times laser speckle (gamma-distributed per pixel), plus the
+   ambient infrared ``Scene.ambient_ir`` on the same surface; :func:`expose`
+   counts photo-electrons at a fixed exposure, so daylight floods the sensor;
+4. matches it against the stored reference and keeps strong, unique peaks in
+   large enough segments (steps 4–6, :mod:`bumperlab.sensors.kinect_matching`).
 
-Small-segment invalidation (step 6)
------------------------------------
-What is documented, and what is not:
+Depth noise is not added: it emerges from speckle, shot noise and the 1/8 px
+quantisation and matches Khoshelham & Elberink's σ_Z ≈ 1.43e-3·Z² (:func:`khoshelham_sigma`;
+:data:`SPECKLE_LOOKS` is the one device constant tuned against that model).
 
-* The PS1080 post-processes its depth in firmware: its parameter table has
-  a depth "hole filter" (``PARAM_DEPTH_HOLE_FILTER``, firmware parameter 22,
-  which OpenNI's PS1080 driver and libfreenect-derived drivers switch on),
-  beside decimation and gain control. PrimeSense never published what the
-  filter does; the Kinect's depth maps show clean holes with few isolated
-  specks, consistent with a segment-size test.
-* Konolige & Mihelich (ROS, "Technical description of Kinect calibration")
-  infer a 9x9 (or 9x7) correlation window, 1/8 px sub-pixel steps and a
-  64-pixel search; the Kinect v1 is also widely quoted as a 320x240 native
-  depth camera (e.g. J. Ashley, "The problem with comparing depth camera
-  resolutions", 2015), i.e. coarser than its 640x480 output. Neither source
-  gives a smallest resolvable object.
-* No public source gives the PS1080's segment-size constant. The values
-  here are therefore the block-matching convention it is modelled on:
-  OpenCV's ``filterSpeckles`` / ``StereoSGBM`` documentation recommends a
-  speckle window "somewhere in the 50–200 range" (pixels) and a disparity
-  range of "1 or 2" pixels. :data:`MIN_SEGMENT_PX` = 100 and
-  :data:`SEGMENT_MAX_DIFF_PX` = 1 lie inside them; they were not tuned
-  against the rig's item rates.
-
-Consequence: a fragment of valid depth smaller than ~100 px is dropped.
-At 3 m a 25 mm bar is 4.8 px wide, so only a stretch of it longer than
-~21 px (≈ 11 cm) that is measured without a gap survives; a 100 mm plate
-(19 px square, 360 px) and a wall survive. Windows on a thin black bar or
-cable correlate only here and there (see step 5), so most of what is left
-of them is fragments, and those go.
-
-Depth follows from the disparity ``d`` relative to the reference plane:
-``1/Z = 1/Z0 + d/(f·b)``. Its noise is not added: it emerges from speckle,
-shot noise and the 1/8 px quantisation, and matches Khoshelham & Elberink's
-σ_Z ≈ 1.43e-3·Z² (see :func:`khoshelham_sigma`; the speckle strength
-``SPECKLE_LOOKS`` is the one device constant tuned against that model).
-
-Units of the scene's infrared
------------------------------
-Those of :mod:`bumperlab.world.environments`: irradiance in the units of a
-point lamp (intensity / r²), in which this projector (~60 mW at 830 nm over
-57° x 43°) has intensity 1.0, so :data:`PROJECTOR_IRRADIANCE_1M` is 1.0;
-``Scene.ambient_ir`` is ~0.01 under fluorescent light, ~0.1 under
-incandescent bulbs and ~5 with daylight through windows. The IR camera runs
-at a fixed exposure: daylight on a surface brighter than ~0.27 in the IR
-fills its wells (the image washes out white), on darker ones its shot noise
-buries the dots at range.
-
-Retro-reflectors return ``Material.retro`` times a white surface towards the
-source, fading with the observation angle between projector and camera seen
-from the hit (:data:`RETRO_ANGLE_RAD`).
-
-Mount
------
-Default: the IR camera 0.9 m above the floor at the vehicle origin, looking
-forward, level (the thesis mounted its sensors low at the front of the
-robot). ``mount_height_m``, ``tilt_deg``, ``yaw_deg``, ``mount_x_m`` and
-``mount_y_m`` override it. ``T_vehicle_sensor`` is the IR camera's optical
-frame; the depth image is registered to it.
-
-The dot pattern
----------------
-A property of the device: drawn once from its own Generator seeded with
-``config.pattern_seed`` (default :data:`PATTERN_SEED`), so every Kinect of a
-campaign projects the same pattern, independent of the scenario's seed.
-Noise in a capture comes from the ``rng`` passed to :meth:`Kinect.capture`.
+Infrared is in the units of :mod:`bumperlab.world.environments` (a point
+lamp's intensity / r²; this projector, ~60 mW at 830 nm over 57° x 43°, has
+intensity 1.0). ``Scene.ambient_ir`` is ~0.01 under fluorescent light, ~0.1
+under incandescent bulbs and ~5 with daylight through windows: daylight on a
+surface brighter than ~0.27 in the IR fills the wells (the image washes out
+white), on darker ones its shot noise buries the dots at range.
+Retro-reflectors return ``Material.retro`` times a white surface, fading with
+the projector–camera observation angle seen from the hit
+(:data:`RETRO_ANGLE_RAD`). The dot pattern is the device's, drawn from its own
+Generator seeded with ``config.pattern_seed`` (:data:`PATTERN_SEED`), the same
+for every Kinect of a campaign; noise comes from the ``rng`` of a capture.
 
 References
 ----------
@@ -117,29 +45,21 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import ClassVar
 
-import cv2
 import numpy as np
-from numba import njit
 
-from bumperlab.errors import InputError
 from bumperlab.geometry import PinholeCamera, transform_points
 from bumperlab.sensors.base import DepthCamera
+from bumperlab.sensors.kinect_matching import (MIN_SEGMENT_PX, SEGMENT_MAX_DIFF_PX,
+                                               disparity_to_depth, filter_small_segments,
+                                               match_reference)
+from bumperlab.sensors.kinect_pattern import (REFERENCE_DEPTH_M, dot_pattern, reference_image,
+                                              render_pattern)
 from bumperlab.world.shading import albedo_at
 
 #: Default height of the IR camera's optical centre above the floor, metres.
 DEFAULT_MOUNT_HEIGHT_M = 0.9
 #: Seed of the device's dot pattern (the Kinect's release day, 2010-11-04).
 PATTERN_SEED = 20101104
-#: Mean number of dots per camera pixel (~34 000 dots over 640x480).
-DOTS_PER_PIXEL = 1.0 / 9.0
-#: Standard deviation of one dot's image, camera pixels.
-DOT_SIGMA_PX = 0.5
-#: Pattern raster samples per camera pixel (per axis).
-PATTERN_OVERSAMPLE = 4
-#: Sub-samples per pixel and axis when a pixel integrates the pattern.
-PIXEL_SUBSAMPLES = 4
-#: Distance of the stored reference plane, metres.
-REFERENCE_DEPTH_M = 2.0
 #: Mean irradiance of the projected pattern at 1 m, normal incidence, in the
 #: scene's infrared units (see the module notes).
 PROJECTOR_IRRADIANCE_1M = 1.0
@@ -157,24 +77,10 @@ ADC_BITS = 10
 SPECKLE_LOOKS = 30.0
 #: Observation-angle scale of a retro-reflector's gain, radians.
 RETRO_ANGLE_RAD = np.deg2rad(1.0)
-#: Smallest accepted ZNCC peak.
-MIN_ZNCC = 0.65
-#: Smallest accepted (C2 − C1)/C1 with C = 1 − ZNCC, C2 the best cost
-#: outside the peak's neighbours (SPEC §4, uniqueness).
-UNIQUENESS = 0.3
 #: The correlator searches depths from SEARCH_NEAR·min to SEARCH_FAR·max of
 #: the reported range.
 SEARCH_NEAR = 0.75
 SEARCH_FAR = 2.0
-#: Smallest segment of valid depth kept, pixels (4-connected); smaller ones
-#: are invalidated. Inside OpenCV's recommended speckle window of 50–200 px
-#: (see the module notes: no PS1080 value is published). 0 disables it.
-MIN_SEGMENT_PX = 100
-#: Largest disparity step between 4-neighbours of one segment, pixels (inside
-#: OpenCV's recommended speckle range of 1–2 px).
-SEGMENT_MAX_DIFF_PX = 1.0
-#: Closest distance the pattern raster covers, metres (projector field).
-_PATTERN_MIN_DEPTH_M = 0.25
 
 
 # --------------------------------------------------------------------------
@@ -199,250 +105,8 @@ def khoshelham_sigma(depth_m):
     return 1.43e-3 * np.asarray(depth_m, float) ** 2
 
 
-def disparity_to_depth(disparity, *, focal_px: float, baseline_m: float,
-                       reference_depth_m: float = REFERENCE_DEPTH_M):
-    """Depth from the disparity against the reference plane.
-
-    ``1/Z = 1/Z0 + d/(f·b)``: a surface closer than the reference plane shifts
-    the pattern to positive ``d``.
-
-    Parameters
-    ----------
-    disparity : array
-        Disparity ``d`` in pixels; nan = no match.
-    focal_px, baseline_m : float
-        Focal length (pixels) and projector–camera baseline (metres).
-    reference_depth_m : float
-        Distance Z0 of the reference plane, metres.
-
-    Returns
-    -------
-    depth : array
-        Z in metres; nan where the disparity is nan or the inverse depth is
-        not positive.
-    """
-    inv = 1.0 / reference_depth_m + np.asarray(disparity, float) / (focal_px * baseline_m)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(inv > 0, 1.0 / inv, np.nan)
-
-
 # --------------------------------------------------------------------------
-# the dot pattern
-@dataclass(frozen=True)
-class DotPattern:
-    """The projector's dot pattern on its (virtual) image plane.
-
-    The projector shares the IR camera's intrinsics, so projector pixel
-    coordinates are comparable with camera pixels.
-
-    Attributes
-    ----------
-    raster : (rows, cols) float32
-        Radiant intensity per unit area of the projector's image plane,
-        normalised to a mean of 1.
-    u0, v0 : float
-        Projector pixel coordinates of ``raster[0, 0]``.
-    oversample : int
-        Raster samples per projector pixel (per axis).
-    """
-
-    raster: np.ndarray
-    u0: float
-    v0: float
-    oversample: int
-
-
-@njit(cache=True)
-def _splat_dots(raster, xs, ys, amps, sigma):  # pragma: no cover - numba
-    rows, cols = raster.shape
-    r = int(np.ceil(3.0 * sigma))
-    inv2s2 = 1.0 / (2.0 * sigma * sigma)
-    for n in range(xs.shape[0]):
-        x, y, a = xs[n], ys[n], amps[n]
-        ix, iy = int(np.floor(x)), int(np.floor(y))
-        for j in range(max(iy - r, 0), min(iy + r + 2, rows)):
-            dy = j - y
-            for i in range(max(ix - r, 0), min(ix + r + 2, cols)):
-                dx = i - x
-                raster[j, i] += a * np.exp(-(dx * dx + dy * dy) * inv2s2)
-
-
-def dot_pattern(camera: PinholeCamera, *, baseline_m: float, rng: np.random.Generator,
-                dots_per_pixel: float = DOTS_PER_PIXEL, dot_sigma_px: float = DOT_SIGMA_PX,
-                oversample: int = PATTERN_OVERSAMPLE,
-                min_depth_m: float = _PATTERN_MIN_DEPTH_M) -> DotPattern:
-    """Draw a pseudo-random dot pattern that covers the camera's view.
-
-    Parameters
-    ----------
-    camera : PinholeCamera
-        The IR camera (the projector shares its intrinsics).
-    baseline_m : float
-        Projector offset along the camera's +x, metres.
-    rng : numpy.random.Generator
-        The device's own pattern generator (a fixed seed per device).
-    dots_per_pixel : float
-        Mean number of dots per pixel area.
-    dot_sigma_px : float
-        Gaussian radius of a dot, pixels.
-    oversample : int
-        Raster samples per pixel (per axis).
-    min_depth_m : float
-        The raster covers every surface from this distance outwards.
-
-    Returns
-    -------
-    DotPattern
-        A raster that covers the camera's view plus the shift ``f·b/min_depth``
-        to the left and 8 px on every side; ``Poisson(dots_per_pixel · area)``
-        dots at uniform positions with amplitudes uniform in [0.5, 1],
-        normalised to a mean of 1. The same ``rng`` state gives the same
-        pattern.
-    """
-    shift = camera.fx * baseline_m / min_depth_m
-    margin = 8.0
-    u0 = -shift - margin
-    v0 = -margin
-    width_px = camera.width + shift + 2 * margin
-    height_px = camera.height + 2 * margin
-    cols = int(np.ceil(width_px * oversample))
-    rows = int(np.ceil(height_px * oversample))
-    n = rng.poisson(dots_per_pixel * width_px * height_px)
-    xs = rng.uniform(0.0, cols - 1.0, n)
-    ys = rng.uniform(0.0, rows - 1.0, n)
-    amps = rng.uniform(0.5, 1.0, n)
-    raster = np.zeros((rows, cols), np.float64)
-    _splat_dots(raster, xs, ys, amps, dot_sigma_px * oversample)
-    raster /= raster.mean()
-    return DotPattern(raster.astype(np.float32), float(u0), float(v0), int(oversample))
-
-
-@njit(cache=True)
-def _render_pattern(points, normals, lit, u_first, raster, pu0, pv0, os_, f, cx, cy,
-                    baseline, ss, out):  # pragma: no cover - numba
-    h, w = lit.shape
-    rows, cols = raster.shape
-    inv = 1.0 / ss
-    for v in range(h):
-        for u in range(w):
-            if not lit[v, u]:
-                out[v, u] = 0.0
-                continue
-            px, py, pz = points[v, u, 0], points[v, u, 1], points[v, u, 2]
-            nx, ny, nz = normals[v, u, 0], normals[v, u, 1], normals[v, u, 2]
-            npd = nx * px + ny * py + nz * pz
-            acc = 0.0
-            for j in range(ss):
-                vs = v + (j + 0.5) * inv - 0.5
-                ry = (vs - cy) / f
-                for i in range(ss):
-                    us = u + u_first + (i + 0.5) * inv - 0.5
-                    rx = (us - cx) / f
-                    # the sub-sample's ray meets the hit's tangent plane
-                    den = nx * rx + ny * ry + nz
-                    t = pz
-                    if abs(den) > 1e-9:
-                        t = npd / den
-                        if t < 0.5 * pz or t > 2.0 * pz:
-                            t = pz
-                    up = f * (t * rx - baseline) / t + cx
-                    vp = f * ry + cy
-                    x = (up - pu0) * os_
-                    y = (vp - pv0) * os_
-                    ix = int(np.floor(x))
-                    iy = int(np.floor(y))
-                    if ix < 0 or iy < 0 or ix >= cols - 1 or iy >= rows - 1:
-                        continue
-                    fx_ = x - ix
-                    fy_ = y - iy
-                    acc += ((1.0 - fy_) * ((1.0 - fx_) * raster[iy, ix] + fx_ * raster[iy, ix + 1])
-                            + fy_ * ((1.0 - fx_) * raster[iy + 1, ix]
-                                     + fx_ * raster[iy + 1, ix + 1]))
-            out[v, u] = acc * inv * inv
-
-
-def render_pattern(points: np.ndarray, normals: np.ndarray, lit: np.ndarray,
-                   pattern: DotPattern, camera: PinholeCamera, *, baseline_m: float,
-                   u_first: int = 0, subsamples: int = PIXEL_SUBSAMPLES) -> np.ndarray:
-    """The pattern each camera pixel sees, integrated over its footprint.
-
-    Every pixel is split into ``subsamples`` x ``subsamples`` rays; each one
-    meets the tangent plane of the pixel's hit, which is projected into the
-    projector and sampled (bilinear). Nothing geometric is added: the pattern
-    shifts by ``f·b/Z`` and is sheared by the surface's slant by itself.
-
-    Parameters
-    ----------
-    points : (h, w, 3) float
-        Hit points in the camera's optical frame, metres.
-    normals : (h, w, 3) float
-        Unit normals in the optical frame.
-    lit : (h, w) bool
-        False where no dot can land (projector shadow, nothing hit).
-    pattern : DotPattern
-        The projector's raster (:func:`dot_pattern`).
-    camera : PinholeCamera
-        The IR camera (only ``fx``, ``cx``, ``cy`` are used, square pixels).
-    baseline_m : float
-        Projector offset along the optical +x, metres.
-    u_first : int
-        Camera column of ``points[:, 0]`` (negative for a wider reference).
-    subsamples : int
-        Sub-samples per pixel and axis.
-
-    Returns
-    -------
-    image : (h, w) float32
-        Mean pattern value (1 = the pattern's average), 0 where not lit.
-    """
-    h, w = lit.shape
-    out = np.zeros((h, w), np.float32)
-    _render_pattern(np.ascontiguousarray(points, np.float64),
-                    np.ascontiguousarray(normals, np.float64),
-                    np.ascontiguousarray(lit, np.bool_), int(u_first), pattern.raster,
-                    pattern.u0, pattern.v0, float(pattern.oversample), float(camera.fx),
-                    float(camera.cx), float(camera.cy), float(baseline_m), int(subsamples), out)
-    return out
-
-
-def reference_image(pattern: DotPattern, camera: PinholeCamera, *, baseline_m: float,
-                    reference_depth_m: float = REFERENCE_DEPTH_M, margin_px: int = 0,
-                    subsamples: int = PIXEL_SUBSAMPLES) -> np.ndarray:
-    """The stored reference: the pattern as the camera sees it on a plane.
-
-    Parameters
-    ----------
-    pattern : DotPattern
-        The projector's raster (:func:`dot_pattern`).
-    camera : PinholeCamera
-        The IR camera.
-    baseline_m : float
-        Projector offset along the optical +x, metres.
-    reference_depth_m : float
-        Distance of the fronto-parallel reference plane, metres.
-    margin_px : int
-        Extra columns on each side, so that shifted windows stay inside.
-    subsamples : int
-        Sub-samples per pixel and axis (:func:`render_pattern`).
-
-    Returns
-    -------
-    reference : (height, width + 2·margin_px) float32
-        Column ``c`` belongs to camera column ``c − margin_px``.
-    """
-    w = camera.width + 2 * margin_px
-    vv, uu = np.mgrid[0:camera.height, 0:w].astype(float)
-    uu -= margin_px
-    z = np.full(uu.shape, float(reference_depth_m))
-    points = np.stack([(uu - camera.cx) / camera.fx * z, (vv - camera.cy) / camera.fy * z, z],
-                      axis=-1)
-    normals = np.zeros_like(points)
-    normals[..., 2] = -1.0
-    lit = np.ones(uu.shape, bool)
-    return render_pattern(points, normals, lit, pattern, camera, baseline_m=baseline_m,
-                          u_first=-margin_px, subsamples=subsamples)
-
-
+# the device's stored pattern and reference
 @lru_cache(maxsize=4)
 def _device_pattern(width, height, focal, cx, cy, baseline, seed):
     camera = PinholeCamera(width, height, focal, focal, cx, cy)
@@ -490,200 +154,6 @@ def expose(electrons: np.ndarray, *, rng: np.random.Generator, full_well_e: floa
 
 
 # --------------------------------------------------------------------------
-# correlation against the reference
-@njit(cache=True)
-def _zncc_step(S, mu_i, sd_i, mu_r, sd_r, k, prev1, prev2, run, c1, k1, cm, cp, left,
-               right):  # pragma: no cover - numba
-    h, w = S.shape
-    for v in range(h):
-        for u in range(w):
-            den = sd_i[v, u] * sd_r[v, u]
-            cur = 0.0
-            if den > 1e-12:
-                cur = (S[v, u] - mu_i[v, u] * mu_r[v, u]) / den
-            r = run[v, u]
-            if prev2[v, u] > r:
-                r = prev2[v, u]
-            run[v, u] = r
-            kk = k1[v, u]
-            if k == kk + 1:
-                cp[v, u] = cur
-            elif k >= kk + 2 and cur > right[v, u]:
-                right[v, u] = cur
-            if cur > c1[v, u]:
-                c1[v, u] = cur
-                k1[v, u] = k
-                cm[v, u] = prev1[v, u]
-                cp[v, u] = -np.inf
-                left[v, u] = r
-                right[v, u] = -np.inf
-            prev2[v, u] = prev1[v, u]
-            prev1[v, u] = cur
-
-
-@njit(cache=True)
-def _finish(c1, k1, cm, cp, left, right, n, d_first, min_zncc, uniqueness, border,
-            disparity):  # pragma: no cover - numba
-    h, w = c1.shape
-    for v in range(h):
-        for u in range(w):
-            disparity[v, u] = np.nan
-            if v < border or u < border or v >= h - border or u >= w - border:
-                continue
-            k = k1[v, u]
-            if k <= 0 or k >= n - 1:
-                continue  # no peak inside the search range
-            best = c1[v, u]
-            if best < min_zncc:
-                continue
-            second = max(left[v, u], right[v, u])
-            cost1 = 1.0 - best
-            cost2 = 1.0 - second
-            if cost2 - cost1 < uniqueness * max(cost1, 1e-6):
-                continue
-            a, b, c = cm[v, u], best, cp[v, u]
-            if a > 0.1 * b and c > 0.1 * b:  # three-point Gaussian fit
-                la, lb, lc = np.log(a), np.log(b), np.log(c)
-                den = la - 2.0 * lb + lc
-            else:  # parabola
-                la, lb, lc = a, b, c
-                den = a - 2.0 * b + c
-            delta = 0.0
-            if den < 0.0:
-                delta = 0.5 * (la - lc) / den
-                if delta > 0.5:
-                    delta = 0.5
-                elif delta < -0.5:
-                    delta = -0.5
-            disparity[v, u] = d_first + k + delta
-
-
-def _box_mean(image: np.ndarray, window: int) -> np.ndarray:
-    return cv2.boxFilter(image, cv2.CV_32F, (window, window), normalize=True,
-                         borderType=cv2.BORDER_REPLICATE)
-
-
-def match_reference(image: np.ndarray, reference: np.ndarray, *, d_min: float, d_max: float,
-                    ref_offset: int, window: int = 9, subpixel: int = 8,
-                    min_zncc: float = MIN_ZNCC, uniqueness: float = UNIQUENESS
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Disparity of an IR image against the reference by 9x9 ZNCC.
-
-    For every integer disparity ``d`` of the search range the ZNCC of the
-    window around ``(v, u)`` in ``image`` and around ``(v, u − d)`` in the
-    reference is built with box filters (a streamed cost volume); the peak is
-    refined with a three-point Gaussian fit and quantised to ``1/subpixel``.
-
-    Parameters
-    ----------
-    image : (h, w) float
-        IR image.
-    reference : (h, w + 2·ref_offset) float
-        Reference image; column ``c`` belongs to image column ``c − ref_offset``.
-    d_min, d_max : float
-        Disparities to accept, pixels (the search runs one pixel beyond, so
-        that a peak on the edge of the range is recognised and dropped).
-    ref_offset : int
-        Margin of the reference, at least ``max(|d|) + 1``.
-    window : int
-        Odd window size, pixels.
-    subpixel : int
-        Disparity steps per pixel (8 on the Kinect).
-    min_zncc, uniqueness : float
-        Validity tests (see :data:`MIN_ZNCC`, :data:`UNIQUENESS`).
-
-    Returns
-    -------
-    disparity : (h, w) float32
-        Pixels; nan where invalid.
-    score : (h, w) float32
-        ZNCC at the integer peak.
-    """
-    image = np.asarray(image, np.float32)
-    reference = np.asarray(reference, np.float32)
-    h, w = image.shape
-    if window % 2 != 1 or window < 3:
-        raise InputError(f"Kinect: window must be odd and >= 3, got {window}")
-    d_first = int(np.floor(d_min)) - 1
-    d_last = int(np.ceil(d_max)) + 1
-    if ref_offset < max(abs(d_first), abs(d_last)) or reference.shape[1] < w + 2 * ref_offset:
-        raise InputError("Kinect: the reference image is too narrow for the disparity range")
-    mu_i = _box_mean(image, window)
-    sd_i = np.sqrt(np.maximum(_box_mean(image * image, window) - mu_i * mu_i, 0.0))
-    mu_r_all = _box_mean(reference, window)
-    sd_r_all = np.sqrt(np.maximum(_box_mean(reference * reference, window)
-                                  - mu_r_all * mu_r_all, 0.0))
-    shape = (h, w)
-    prev1 = np.full(shape, -np.inf, np.float32)
-    prev2 = np.full(shape, -np.inf, np.float32)
-    run = np.full(shape, -np.inf, np.float32)
-    c1 = np.full(shape, -np.inf, np.float32)
-    k1 = np.full(shape, -10, np.int32)
-    cm = np.full(shape, -np.inf, np.float32)
-    cp = np.full(shape, -np.inf, np.float32)
-    left = np.full(shape, -np.inf, np.float32)
-    right = np.full(shape, -np.inf, np.float32)
-    n = d_last - d_first + 1
-    for k in range(n):  # loop over disparities; each step is whole-image
-        c0 = ref_offset - (d_first + k)
-        ref = reference[:, c0:c0 + w]
-        S = _box_mean(image * ref, window)
-        _zncc_step(S, mu_i, sd_i, mu_r_all[:, c0:c0 + w], sd_r_all[:, c0:c0 + w], k, prev1,
-                   prev2, run, c1, k1, cm, cp, left, right)
-    disparity = np.empty(shape, np.float64)
-    _finish(c1, k1, cm, cp, left, right, n, d_first, float(min_zncc), float(uniqueness),
-            window // 2, disparity)
-    disparity = np.round(disparity * subpixel) / subpixel
-    disparity[(disparity < d_min) | (disparity > d_max)] = np.nan
-    score = np.where(np.isfinite(c1), c1, 0.0).astype(np.float32)
-    return disparity.astype(np.float32), score
-
-
-def filter_small_segments(disparity: np.ndarray, *, min_size_px: int = MIN_SEGMENT_PX,
-                          max_diff_px: float = SEGMENT_MAX_DIFF_PX,
-                          subpixel: int = 8) -> np.ndarray:
-    """Invalidate small connected segments of a disparity image.
-
-    A segment is a 4-connected set of valid pixels in which neighbours differ
-    by at most ``max_diff_px``; every segment with fewer than ``min_size_px``
-    pixels is set to nan (OpenCV's ``filterSpeckles`` on the disparity in
-    ``1/subpixel`` px units, which it takes as int16).
-
-    Parameters
-    ----------
-    disparity : (h, w) float
-        Disparity, pixels; nan = invalid. Values are multiples of
-        ``1/subpixel`` (the device's quantisation).
-    min_size_px : int
-        Smallest segment kept, pixels; 0 returns the input unchanged.
-    max_diff_px : float
-        Largest disparity step inside a segment, pixels.
-    subpixel : int
-        Disparity steps per pixel.
-
-    Returns
-    -------
-    disparity : (h, w) float32
-        A copy with the small segments set to nan.
-    """
-    out = np.array(disparity, np.float32, copy=True)
-    if min_size_px <= 0:
-        return out
-    valid = np.isfinite(out)
-    steps = np.round(np.where(valid, out, 0.0) * subpixel)
-    if steps.size and (np.abs(steps).max() > 32000):
-        raise InputError("Kinect: disparity too large for the segment filter")
-    invalid = np.int16(-32768)    # filterSpeckles skips pixels already at newVal
-    d16 = np.where(valid, steps, invalid).astype(np.int16)
-    # maxSpeckleSize counts pixels of a blob *kept* below it: blobs of up to
-    # min_size_px − 1 pixels are painted off
-    cv2.filterSpeckles(d16, int(invalid), int(min_size_px) - 1,
-                       int(round(max_diff_px * subpixel)))
-    out[d16 == invalid] = np.nan
-    return out
-
-
-# --------------------------------------------------------------------------
 # the sensor
 @dataclass(frozen=True)
 class KinectFrame:
@@ -714,13 +184,20 @@ class KinectFrame:
 class Kinect(DepthCamera):
     """Microsoft Kinect v1 (structured light); see the module docstring.
 
+    Default mount: the IR camera 0.9 m above the floor at the vehicle origin,
+    looking forward, level (the thesis mounted its sensors low at the front of
+    the robot); ``mount_height_m``, ``tilt_deg``, ``yaw_deg``, ``mount_x_m``
+    and ``mount_y_m`` override it. ``T_vehicle_sensor`` is the IR camera's
+    optical frame; the depth image is registered to it.
+
     Parameters
     ----------
     name : str
     config : bumperlab.scenario.KinectConfig
     min_segment_px : int
-        Smallest segment of valid depth kept (step 6 of the module notes,
-        :data:`MIN_SEGMENT_PX`); 0 keeps every valid pixel.
+        Smallest segment of valid depth kept (step 6 of
+        :mod:`bumperlab.sensors.kinect_matching`, :data:`MIN_SEGMENT_PX`); 0
+        keeps every valid pixel.
     """
 
     kind: str = field(default="kinect", init=False)
@@ -864,7 +341,7 @@ class Kinect(DepthCamera):
         disparity, score = match_reference(ir, reference, d_min=d_min, d_max=d_max,
                                            ref_offset=margin, window=self.config.window,
                                            subpixel=self.config.subpixel)
-        # 5b. the device drops small segments of depth (module notes, step 6)
+        # 5b. the device drops small segments of depth (kinect_matching, step 6)
         disparity = filter_small_segments(disparity, min_size_px=self.min_segment_px,
                                           max_diff_px=SEGMENT_MAX_DIFF_PX,
                                           subpixel=self.config.subpixel)
@@ -872,4 +349,3 @@ class Kinect(DepthCamera):
         depth[(depth < lo) | (depth > hi)] = np.nan
         return KinectFrame(ir=ir, disparity=disparity, score=score,
                            depth=depth.astype(np.float32), lit=lit.reshape(h, w))
-
