@@ -51,6 +51,7 @@ def test_a_kinect_measures_from_the_near_end_of_its_depth_range(options, expecte
 
 def test_a_tof_measures_from_where_a_white_target_stops_saturating():
     from bumperlab.sensors import tof
+    from bumperlab.sensors.tof_demodulation import sample_correlation
 
     cam = make_sensor("tof", TofConfig(kind="tof"))
     r = cam.min_range_m
@@ -60,8 +61,8 @@ def test_a_tof_measures_from_where_a_white_target_stops_saturating():
     rng = np.random.default_rng(0)
     for dist, saturates in ((0.99 * r, True), (1.01 * r, False)):
         signal = np.full(1000, tof.ELECTRONS_PER_IRRADIANCE * tof.LED_IRRADIANCE_1M / dist ** 2)
-        _, saturated = tof.sample_correlation(tof.DEMODULATION_CONTRAST * signal + 0j,
-                                              signal + tof.DARK_E, rng=rng)
+        _, saturated = sample_correlation(tof.DEMODULATION_CONTRAST * signal + 0j,
+                                          signal + tof.DARK_E, rng=rng)
         assert saturated.all() if saturates else not saturated.any()
     o = cam.origin()
     np.testing.assert_allclose(cam.distance_m(o + [[3.0, 4.0, 0.0]]), [5.0])   # along the ray

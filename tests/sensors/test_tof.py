@@ -14,17 +14,21 @@ from bumperlab.sensors import make_sensor
 from bumperlab.sensors import tof as tof_module
 from bumperlab.sensors.tof import (
     DARKEST_TARGET_REFLECTANCE,
-    SCATTER_ENERGY_SHARE,
-    SCATTER_KERNELS,
-    TofCamera,
     MEDIAN_KERNEL_PX,
+    TofCamera,
+    median_filter_range,
+)
+from bumperlab.sensors.tof_demodulation import (
     demodulate,
     lange_sigma,
-    median_filter_range,
     sample_correlation,
+    unambiguous_range,
+)
+from bumperlab.sensors.tof_optics import (
+    SCATTER_ENERGY_SHARE,
+    SCATTER_KERNELS,
     scatter,
     scattering_kernel,
-    unambiguous_range,
 )
 from bumperlab.world.scene import Material, SceneObject
 
