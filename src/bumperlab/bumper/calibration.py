@@ -11,8 +11,10 @@ or yaw). No epipolar-preserving drift (Right's yaw, Up's pitch) is visible
 this way: those shift the disparities alone, i.e. bias the depths.
 
 :func:`epipolar_offsets` tracks corners of the Left image into each partner
-with pyramidal Lucas–Kanade (a 2-D search, not bound to the epipolar line)
-and measures, in vertical strips (Left–Right) or horizontal bands (Up–Left)
+with pyramidal Lucas–Kanade (a 2-D search, not bound to the epipolar line;
+corners it loses are tracked again from a guess of a coarse search along the
+line, :mod:`~bumperlab.bumper.epipolar_search`, which reaches the disparities
+of near content) and measures, in vertical strips (Left–Right) or horizontal bands (Up–Left)
 and along a robust line across them, the offset across the epipolar line;
 :func:`calibration_faults` calls the rig miscalibrated when one exceeds
 :data:`MAX_EPIPOLAR_OFFSET_PX`, or when the Left's corners are many and
@@ -28,6 +30,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from bumperlab.bumper.epipolar_search import coarse, line_search, patch_variance
+
 #: Largest offset across the epipolar lines a strip of matches (or the line
 #: fitted across them) may show, pixels: 0.07° of pitch at f = 500 px. Chosen
 #: on rendered workshop scenes to fire one sweep step before the rates fall
@@ -41,8 +45,9 @@ CORNER_GRID = (8, 6)
 CORNERS_PER_CELL = 6
 #: FAST threshold, DN of 255 (3–4 σ of the rendered sensor noise).
 FAST_THRESHOLD = 20
-#: Lucas–Kanade window side, pixels, and pyramid levels (a 2^4 = 16x coarser
-#: top level turns the 112 px disparity range into 7 px).
+#: Lucas–Kanade window side, pixels, and pyramid levels of the first track
+#: (a 2^4 = 16x coarser top level turns 112 px of disparity, 0.9 m, into 7 px;
+#: nearer content is found from the line search's guess).
 LK_WINDOW_PX = 9
 LK_LEVELS = 4
 #: Smallest normalised minimum eigenvalue of a window's gradient matrix
@@ -69,9 +74,22 @@ STRIPS = 3
 #: basement; the demo's, the empty and 16 other scenes).
 MIN_CORNERS_JUDGED = 60
 MIN_FOUND_SHARE = 0.1
-#: Nearest depth a match may have, metres (the matchers' default
-#: ``min_distance_m``): the along-line shift is at most f·B / this (+10 %).
-NEAR_M = 1.0
+#: A pair whose matches' median offset across the line exceeds this, pixels,
+#: is off whatever their scatter: a camera turned by degrees (10° of Right's
+#: pitch: −88 px; 5° of Up's yaw: +45 px) moves its content unevenly, the
+#: strips' standard errors exceed their gates and no strip is judged. 5x
+#: :data:`MAX_EPIPOLAR_OFFSET_PX`; healthy rendered frames: at most 0.1 px.
+GROSS_OFFSET_PX = 3.0
+#: Nearest depth a match may have, metres: the along-line shift is at most
+#: f·B / this (+10 %), 367 px at f = 500 px, B = 0.2 m. Nearer than the
+#: matchers' ``min_distance_m`` (1 m): a rack beside an aisle or an obstacle
+#: in front at 0.5 m must not read as a camera that sees another view.
+NEAR_M = 0.3
+#: Pyramid levels of the second track, from the line search's guess (off by
+#: at most 2 px along the line and by the offset across it): 1. More levels
+#: let the track slide along edges across the line (the rig's poles 0.6 m
+#: away: 19 % of the corners found with 3 levels, 37 % with 1).
+GUIDED_LK_LEVELS = 1
 
 
 @dataclass(frozen=True)
@@ -95,6 +113,10 @@ class PairOffset:
     line_px : (float, float)
         A robust line's offset near either end of the matches, pixels (NaN:
         not judged); see :func:`_strip_medians`.
+    median_px : float
+        Median offset across the line of all matches, pixels (NaN with fewer
+        than :data:`MIN_STRIP_MATCHES`): judged against
+        :data:`GROSS_OFFSET_PX` whatever the scatter.
     """
 
     pair: str
@@ -103,6 +125,7 @@ class PairOffset:
     matches: int
     strip_px: tuple
     line_px: tuple = (float("nan"), float("nan"))
+    median_px: float = float("nan")
 
     @property
     def offset_px(self) -> float:
@@ -132,19 +155,67 @@ def _corners(image: np.ndarray) -> np.ndarray:
     return xy[keep].reshape(-1, 1, 2)
 
 
-def _track(src: np.ndarray, dst: np.ndarray, pts: np.ndarray):
-    """Track ``pts`` from ``src`` into ``dst`` and back; (found (n, 2), ok (n,) bool)."""
+def _track(src: np.ndarray, dst: np.ndarray, pts: np.ndarray, guess=None, back_guess=None):
+    """Track ``pts`` from ``src`` into ``dst`` and back; (found (n, 2), ok (n,) bool).
+
+    Without guesses each track starts where the point is; with them (a
+    function of the points in ``dst`` giving their guesses in ``src``,
+    pixels) the forward track starts at ``guess`` ((n, 2) pixels in ``dst``)
+    and the track back at ``back_guess(found)``, over
+    :data:`GUIDED_LK_LEVELS` levels.
+    """
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 0.01)
-    win = (LK_WINDOW_PX, LK_WINDOW_PX)
-    fwd, st, _ = cv2.calcOpticalFlowPyrLK(src, dst, pts, None, winSize=win,
-                                          maxLevel=LK_LEVELS, criteria=crit,
-                                          minEigThreshold=LK_MIN_EIGEN)
-    back, st2, _ = cv2.calcOpticalFlowPyrLK(dst, src, fwd, None, winSize=win,
-                                            maxLevel=LK_LEVELS, criteria=crit,
-                                            minEigThreshold=LK_MIN_EIGEN)
+    kw = dict(winSize=(LK_WINDOW_PX, LK_WINDOW_PX), criteria=crit,
+              minEigThreshold=LK_MIN_EIGEN)
+    if guess is None:
+        fwd, st, _ = cv2.calcOpticalFlowPyrLK(src, dst, pts, None, maxLevel=LK_LEVELS, **kw)
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(dst, src, fwd, None, maxLevel=LK_LEVELS, **kw)
+    else:
+        init = dict(maxLevel=GUIDED_LK_LEVELS, flags=cv2.OPTFLOW_USE_INITIAL_FLOW, **kw)
+        fwd, st, _ = cv2.calcOpticalFlowPyrLK(src, dst, pts,
+                                              np.asarray(guess, np.float32).reshape(-1, 1, 2),
+                                              **init)
+        back0 = np.asarray(back_guess(fwd.reshape(-1, 2)), np.float32).reshape(-1, 1, 2)
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(dst, src, fwd, back0, **init)
     p, q, b = pts.reshape(-1, 2), fwd.reshape(-1, 2), back.reshape(-1, 2)
     ok = (st.ravel() == 1) & (st2.ravel() == 1) & np.isfinite(q).all(axis=1)
     ok &= np.hypot(*(b - p).T) < MAX_ROUND_TRIP_PX
+    return q, ok
+
+
+def _in_range(p: np.ndarray, q: np.ndarray, partner: str, max_shift_px: float) -> np.ndarray:
+    """(n,) bool: the shift along the line is a disparity of the range."""
+    along = p[:, 0] - q[:, 0] if partner == "right" else q[:, 1] - p[:, 1]
+    return (along > -1.0) & (along < max_shift_px)
+
+
+def _track_pair(left, left_c, left_var, dst, pts, partner: str, fb: float):
+    """Corners of Left found in one partner; (found (n, 2), ok (n,) bool).
+
+    First a track from where each corner is (far content); the corners it
+    loses (not found, round trip off, shift out of range) are tracked again
+    from the best match of a coarse search along the line over the whole
+    range (near content, beyond what the pyramid follows), and back from
+    the best match of a search of its own (a track back started at the
+    corner would land there whatever it found: no test). Right: u_R = u_L −
+    d; Up: v_U = v_L + d. ``left_c``, ``left_var``: :func:`coarse` Left and
+    its :func:`patch_variance`.
+    """
+    p = pts.reshape(-1, 2)
+    max_shift = 1.1 * fb / NEAR_M
+    q, ok = _track(left, dst, pts)
+    ok &= _in_range(p, q, partner, max_shift)
+    lost = ~ok
+    if lost.any():
+        dst_c = coarse(dst)
+        sign, horizontal = (-1, True) if partner == "right" else (1, False)
+        guess = line_search(left_c, dst_c, patch_variance(dst_c), p[lost], sign, horizontal,
+                             max_shift)
+        back = lambda found: line_search(dst_c, left_c, left_var, found, -sign,  # noqa: E731
+                                         horizontal, max_shift)
+        q2, ok2 = _track(left, dst, pts[lost], guess, back)
+        q[lost] = q2
+        ok[lost] = ok2 & _in_range(p[lost], q2, partner, max_shift)
     return q, ok
 
 
@@ -227,8 +298,9 @@ def epipolar_offsets(capture) -> list[PairOffset]:
 
     Notes
     -----
-    Cost: ~3–6 ms for a 640 x 480 trinocular frame, single thread (one FAST
-    pass, four pyramidal tracks of ≤ 288 corners).
+    Cost: ~3–8 ms for a 640 x 480 trinocular frame, single thread (one FAST
+    pass, four pyramidal tracks of ≤ 288 corners, and for the corners they
+    lose a line search and four more tracks).
     """
     cams = getattr(capture, "images", None)
     if not isinstance(cams, Mapping) or "left" not in cams or "right" not in cams:
@@ -249,17 +321,19 @@ def epipolar_offsets(capture) -> list[PairOffset]:
     if len(pts) == 0:
         return [PairOffset(label, d, 0, 0, (float("nan"),) * STRIPS) for _, label, d, _ in pairs]
     p = pts.reshape(-1, 2)
+    left_c = coarse(left)
+    left_var = patch_variance(left_c)
     out = []
     for partner, label, direction, fb in pairs:
-        q, ok = _track(left, imgs[partner], pts)
+        q, ok = _track_pair(left, left_c, left_var, imgs[partner], pts, partner, fb)
         d = q - p
         # Right: u_R = u_L − disparity; Up: v_U = v_L + disparity
         along, across = (-d[:, 0], d[:, 1]) if partner == "right" else (d[:, 1], d[:, 0])
-        ok &= (along > -1.0) & (along < 1.1 * fb / NEAR_M)
         where = p[ok, 0] / w if partner == "right" else p[ok, 1] / h
         strips, ends = _strip_medians(where.astype(np.float64), across[ok].astype(np.float64))
-        out.append(PairOffset(label, direction, len(p), int(np.count_nonzero(ok)), strips,
-                              ends))
+        n_ok = int(np.count_nonzero(ok))
+        med = float(np.median(across[ok])) if n_ok >= MIN_STRIP_MATCHES else float("nan")
+        out.append(PairOffset(label, direction, len(p), n_ok, strips, ends, med))
     return out
 
 
@@ -290,6 +364,11 @@ def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX
             faults.append(f"implausible: {po.pair} {po.direction} offset {off:+.2f} px across "
                           f"the epipolar lines (strips {strips} px, {po.matches} matches; at "
                           f"most {max_offset_px:g} px): calibration lost, a camera has moved")
+        elif np.isfinite(po.median_px) and abs(po.median_px) > GROSS_OFFSET_PX:
+            faults.append(f"implausible: {po.pair} {po.direction} offset {po.median_px:+.2f} px "
+                          f"across the epipolar lines (median of {po.matches} matches, too "
+                          f"uneven for strips; at most {GROSS_OFFSET_PX:g} px): calibration "
+                          "lost, a camera has moved")
         elif po.corners >= MIN_CORNERS_JUDGED and po.matches < MIN_FOUND_SHARE * po.corners:
             faults.append(f"implausible: {po.pair}: only {po.matches} of {po.corners} corners "
                           "found again in the partner camera: calibration lost, a camera has "
