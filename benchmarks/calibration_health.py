@@ -219,8 +219,9 @@ def healthy() -> None:
     from bumperlab.bumper.calibration import MAX_EPIPOLAR_OFFSET_PX, epipolar_offsets
     from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION, impulse_fraction
 
-    print("| set | scene | largest offset, px | faults | largest salt-and-pepper share |")
-    print("|---|---|---|---|---|")
+    print("| set | scene | largest offset, px | largest median offset magnitude, px | smallest share found "
+          "| faults | largest salt-and-pepper share |")
+    print("|---|---|---|---|---|---|---|")
     worst: dict = {}
     for name, sc in healthy_scenarios():
         sim = pipeline.build(sc)
@@ -229,17 +230,23 @@ def healthy() -> None:
             if sensor.kind != "trinocular":
                 continue
             cap = sensor.capture(sim.scene, rngs[sname])
-            offs = [abs(po.offset_px) for po in epipolar_offsets(cap)
-                    if np.isfinite(po.offset_px)]
+            pos = epipolar_offsets(cap)
+            offs = [abs(po.offset_px) for po in pos if np.isfinite(po.offset_px)]
             off = max(offs, default=float("nan"))
+            med = max((getattr(po, "median_abs_px", float("nan")) for po in pos),
+                      default=float("nan"))
+            found = min((po.matches / po.corners for po in pos if po.corners), default=1.0)
             share = max(impulse_fraction(c.image) for c in cap.images.values())
             faults = monitor.frame_image_faults(cap)
-            w = worst.setdefault(name, [0.0, 0.0, 0])
+            w = worst.setdefault(name, [0.0, 0.0, 0, 0.0, 1.0])
             w[0], w[1], w[2] = max(w[0], off), max(w[1], share), w[2] + bool(faults)
-            print(f"| {name} | {sc.name} | {off:.2f} | {len(faults)} | {share:.4%} |", flush=True)
-    for name, (off, share, n) in worst.items():
+            w[3], w[4] = np.nanmax([w[3], med]), min(w[4], found)
+            print(f"| {name} | {sc.name} | {off:.2f} | {med:.2f} | {found:.0%} | {len(faults)} "
+                  f"| {share:.4%} |", flush=True)
+    for name, (off, share, n, med, found) in worst.items():
         print(f"{name}: largest offset {off:.2f} px (threshold {MAX_EPIPOLAR_OFFSET_PX} px, "
-              f"margin x{MAX_EPIPOLAR_OFFSET_PX / off:.1f}); largest salt-and-pepper share "
+              f"margin x{MAX_EPIPOLAR_OFFSET_PX / off:.1f}); largest median offset magnitude {med:.2f} px; "
+              f"smallest share of corners found {found:.0%}; largest salt-and-pepper share "
               f"{share:.4%} (threshold {MAX_IMPULSE_FRACTION:.2%}); frames with an image "
               f"fault: {n}")
 

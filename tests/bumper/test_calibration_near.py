@@ -89,6 +89,7 @@ def test_near_content_is_healthy_and_a_pitched_right_camera_still_fires(preset, 
 @pytest.mark.parametrize("drift, pair, lo, hi", [
     ({"camera": "right", "pitch_deg": 10.0}, "Left–Right vertical", -95.0, -80.0),
     ({"camera": "up", "yaw_deg": 5.0}, "Up–Left horizontal", 40.0, 50.0),
+    ({"camera": "right", "roll_deg": 10.0}, "Left–Right vertical", -5.0, 5.0),  # ±50 px at the sides
 ])
 def test_a_camera_turned_by_degrees_is_a_fault_though_its_offsets_are_uneven(drift, pair, lo, hi):
     # the content moves by tens of pixels, unevenly across the view: no strip
@@ -96,4 +97,5 @@ def test_a_camera_turned_by_degrees_is_a_fault_though_its_offsets_are_uneven(dri
     f = calibration_faults(_rendered("workshop", "paper4", 4.0, drift=drift))
     assert len(f) == 1 and f[0].startswith("implausible: " + pair + " offset")
     offset = float(f[0].split("offset ")[1].split(" px")[0])
-    assert lo < offset < hi
+    magnitude = float(f[0].split(" matches, ")[1].split(" px")[0])
+    assert lo < offset < hi and magnitude > 10.0

@@ -74,11 +74,12 @@ STRIPS = 3
 #: basement; the demo's, the empty and 16 other scenes).
 MIN_CORNERS_JUDGED = 60
 MIN_FOUND_SHARE = 0.1
-#: A pair whose matches' median offset across the line exceeds this, pixels,
-#: is off whatever their scatter: a camera turned by degrees (10° of Right's
-#: pitch: −88 px; 5° of Up's yaw: +45 px) moves its content unevenly, the
-#: strips' standard errors exceed their gates and no strip is judged. 5x
-#: :data:`MAX_EPIPOLAR_OFFSET_PX`; healthy rendered frames: at most 0.1 px.
+#: A pair whose matches' median offset magnitude across the line exceeds
+#: this, pixels, is off whatever their scatter: a camera turned by degrees
+#: (10° of Right's pitch: −88 px; 5° of Up's yaw: +45 px; 10° of Right's
+#: roll) moves its content unevenly, the strips' standard errors exceed
+#: their gates and no strip is judged. 5x :data:`MAX_EPIPOLAR_OFFSET_PX`;
+#: healthy rendered frames: see docs/decisions/001-calibration-health.md.
 GROSS_OFFSET_PX = 3.0
 #: Nearest depth a match may have, metres: the along-line shift is at most
 #: f·B / this (+10 %), 367 px at f = 500 px, B = 0.2 m. Nearer than the
@@ -113,10 +114,11 @@ class PairOffset:
     line_px : (float, float)
         A robust line's offset near either end of the matches, pixels (NaN:
         not judged); see :func:`_strip_medians`.
-    median_px : float
-        Median offset across the line of all matches, pixels (NaN with fewer
-        than :data:`MIN_STRIP_MATCHES`): judged against
-        :data:`GROSS_OFFSET_PX` whatever the scatter.
+    median_px, median_abs_px : float
+        Median offset across the line of all matches, and median of its
+        magnitude, pixels (NaN with fewer than :data:`MIN_STRIP_MATCHES`
+        matches); the latter judged against :data:`GROSS_OFFSET_PX` whatever
+        the scatter (a roll's offsets change sign across the view).
     """
 
     pair: str
@@ -126,6 +128,7 @@ class PairOffset:
     strip_px: tuple
     line_px: tuple = (float("nan"), float("nan"))
     median_px: float = float("nan")
+    median_abs_px: float = float("nan")
 
     @property
     def offset_px(self) -> float:
@@ -332,8 +335,10 @@ def epipolar_offsets(capture) -> list[PairOffset]:
         where = p[ok, 0] / w if partner == "right" else p[ok, 1] / h
         strips, ends = _strip_medians(where.astype(np.float64), across[ok].astype(np.float64))
         n_ok = int(np.count_nonzero(ok))
-        med = float(np.median(across[ok])) if n_ok >= MIN_STRIP_MATCHES else float("nan")
-        out.append(PairOffset(label, direction, len(p), n_ok, strips, ends, med))
+        med = mag = float("nan")
+        if n_ok >= MIN_STRIP_MATCHES:
+            med, mag = float(np.median(across[ok])), float(np.median(np.abs(across[ok])))
+        out.append(PairOffset(label, direction, len(p), n_ok, strips, ends, med, mag))
     return out
 
 
@@ -364,11 +369,11 @@ def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX
             faults.append(f"implausible: {po.pair} {po.direction} offset {off:+.2f} px across "
                           f"the epipolar lines (strips {strips} px, {po.matches} matches; at "
                           f"most {max_offset_px:g} px): calibration lost, a camera has moved")
-        elif np.isfinite(po.median_px) and abs(po.median_px) > GROSS_OFFSET_PX:
+        elif np.isfinite(po.median_abs_px) and po.median_abs_px > GROSS_OFFSET_PX:
             faults.append(f"implausible: {po.pair} {po.direction} offset {po.median_px:+.2f} px "
-                          f"across the epipolar lines (median of {po.matches} matches, too "
-                          f"uneven for strips; at most {GROSS_OFFSET_PX:g} px): calibration "
-                          "lost, a camera has moved")
+                          f"across the epipolar lines (median of {po.matches} matches, "
+                          f"{po.median_abs_px:.2f} px in magnitude, too uneven for strips; at "
+                          f"most {GROSS_OFFSET_PX:g} px): calibration lost, a camera has moved")
         elif po.corners >= MIN_CORNERS_JUDGED and po.matches < MIN_FOUND_SHARE * po.corners:
             faults.append(f"implausible: {po.pair}: only {po.matches} of {po.corners} corners "
                           "found again in the partner camera: calibration lost, a camera has "
