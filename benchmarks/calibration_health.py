@@ -11,6 +11,7 @@ without the calibration check, and the check's measured offsets.
     PYTHONPATH=src python benchmarks/calibration_health.py --summary /tmp/calib.jsonl
     # after a change of the check only: judge the kept images again
     PYTHONPATH=src python benchmarks/calibration_health.py --healthy   # healthy margins
+    PYTHONPATH=src python benchmarks/calibration_health.py --near      # near content
     PYTHONPATH=src python benchmarks/calibration_health.py --out /tmp/calib.jsonl --images /tmp/img --rejudge
 
 Scenes: ``choice`` (the threshold was chosen on these) and ``verify`` (looked
@@ -211,7 +212,27 @@ def healthy_scenarios() -> list:
     return out
 
 
-def healthy() -> None:
+def near_scenarios() -> list:
+    """(set, scenario): healthy rigs with near content, 0.6–1 m ahead or a frame
+    0.7 m ahead and 0.6 m beside the path (disparities of 100–167 px, beyond
+    LK's pyramid); ``GUIDED_LK_LEVELS`` was chosen on the first one."""
+    from bumperlab.scenario import parse_scenario
+
+    def one(preset, seed, model, dist, lateral=0.0):
+        return parse_scenario({"version": 1, "name": f"{preset}-{model}-{dist:g}m-s{seed}",
+                               "seed": seed, "environment": {"preset": preset},
+                               "rig": {"model": model, "distance_m": dist, "lateral_m": lateral},
+                               "sensors": [{"kind": "trinocular"}]})
+
+    return [("near", one(*a)) for a in (("workshop", 0, "paper3", 0.6),
+                                          ("corridor", 0, "paper3", 0.6),
+                                          ("basement", 0, "paper3", 0.6),
+                                          ("workshop", 0, "paper3", 1.0),
+                                          ("open-hall", 1, "paper3", 1.0),
+                                          ("workshop", 0, "paper4", 0.7, 0.6))]
+
+
+def healthy(scenarios=None) -> None:
     """Per healthy scene: the check's largest offset and the largest share of
     salt-and-pepper pixels of its camera images (same images as ``bumperlab run``)."""
     from bumperlab import pipeline
@@ -219,11 +240,11 @@ def healthy() -> None:
     from bumperlab.bumper.calibration import MAX_EPIPOLAR_OFFSET_PX, epipolar_offsets
     from bumperlab.bumper.impulse_noise import MAX_IMPULSE_FRACTION, impulse_fraction
 
-    print("| set | scene | largest offset, px | largest median offset magnitude, px | smallest share found "
-          "| faults | largest salt-and-pepper share |")
+    print("| set | scene | largest offset, px | largest median offset magnitude, px "
+          "| smallest share found | faults | largest salt-and-pepper share |")
     print("|---|---|---|---|---|---|---|")
     worst: dict = {}
-    for name, sc in healthy_scenarios():
+    for name, sc in scenarios or healthy_scenarios():
         sim = pipeline.build(sc)
         rngs = pipeline._sensor_rngs(sim)
         for sname, sensor in sim.sensors.items():
@@ -258,6 +279,8 @@ if __name__ == "__main__":
     ap.add_argument("--images", type=Path, help="keep each row's camera images here (.npz)")
     ap.add_argument("--healthy", action="store_true",
                     help="the check on the healthy scenes (demo, empty, unseen seeds)")
+    ap.add_argument("--near", action="store_true",
+                    help="the check on healthy rigs with near content (0.6–1 m)")
     ap.add_argument("--rejudge", action="store_true",
                     help="judge the rows of --out again from the images of --images")
     args = ap.parse_args()
@@ -272,3 +295,5 @@ if __name__ == "__main__":
         summary(args.summary)
     if args.healthy:
         healthy()
+    if args.near:
+        healthy(near_scenarios())

@@ -89,7 +89,8 @@ def test_near_content_is_healthy_and_a_pitched_right_camera_still_fires(preset, 
 @pytest.mark.parametrize("drift, pair, lo, hi", [
     ({"camera": "right", "pitch_deg": 10.0}, "Left–Right vertical", -95.0, -80.0),
     ({"camera": "up", "yaw_deg": 5.0}, "Up–Left horizontal", 40.0, 50.0),
-    ({"camera": "right", "roll_deg": 10.0}, "Left–Right vertical", -5.0, 5.0),  # ±50 px at the sides
+    # a roll's offsets change sign across the view (±50 px at the sides)
+    ({"camera": "right", "roll_deg": 10.0}, "Left–Right vertical", -5.0, 5.0),
 ])
 def test_a_camera_turned_by_degrees_is_a_fault_though_its_offsets_are_uneven(drift, pair, lo, hi):
     # the content moves by tens of pixels, unevenly across the view: no strip

@@ -178,7 +178,11 @@ def _track(src: np.ndarray, dst: np.ndarray, pts: np.ndarray, guess=None, back_g
         fwd, st, _ = cv2.calcOpticalFlowPyrLK(src, dst, pts,
                                               np.asarray(guess, np.float32).reshape(-1, 1, 2),
                                               **init)
-        back0 = np.asarray(back_guess(fwd.reshape(-1, 2)), np.float32).reshape(-1, 1, 2)
+        back0 = fwd.copy()                   # tracks lost forward: searched no further
+        found = st.ravel() == 1
+        if found.any():
+            back0[found] = np.asarray(back_guess(fwd[found].reshape(-1, 2)),
+                                      np.float32).reshape(-1, 1, 2)
         back, st2, _ = cv2.calcOpticalFlowPyrLK(dst, src, fwd, back0, **init)
     p, q, b = pts.reshape(-1, 2), fwd.reshape(-1, 2), back.reshape(-1, 2)
     ok = (st.ravel() == 1) & (st2.ravel() == 1) & np.isfinite(q).all(axis=1)
