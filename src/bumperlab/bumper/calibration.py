@@ -70,8 +70,9 @@ MAX_LINE_SE_PX = 0.07
 STRIPS = 3
 #: With at least this many corners in Left, fewer than this share found
 #: again in a partner means the partner sees another view (a camera turned
-#: far off): a fault. Healthy rendered frames find at least 31 % (the empty
-#: basement; the demo's, the empty and 16 other scenes).
+#: far off): a fault. Healthy rendered frames find at least 33 % (the empty
+#: basement; the demo's, the empty and 16 other scenes), 30 % with the rig
+#: 0.6 m ahead (docs/decisions/001-calibration-health.md, "Near content").
 MIN_CORNERS_JUDGED = 60
 MIN_FOUND_SHARE = 0.1
 #: A pair whose matches' median offset magnitude across the line exceeds
@@ -359,8 +360,10 @@ def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX
     Returns
     -------
     faults : list of str
-        One ``implausible:`` line per pair that is off, naming the pair and
-        the measured offset, pixels. A frame with too few good corners to
+        One ``implausible:`` line per pair that is off (a strip or line end
+        beyond ``max_offset_px``; else the matches' median magnitude beyond
+        :data:`GROSS_OFFSET_PX`; else too few corners found again), naming
+        the pair and the measured offset, pixels. A frame with too few good corners to
         judge (no strip with :data:`MIN_STRIP_MATCHES` consistent matches)
         gives none: its stereo cloud is as thin, and judged by its points.
     """
