@@ -76,7 +76,8 @@ def line_search(src_c: np.ndarray, dst_c: np.ndarray, dst_var: np.ndarray, pts: 
         return pts.copy()
     c = np.rint(pts / s).astype(np.int64)
     if not horizontal:                   # search along x of the transposed images
-        src_c, dst_c, dst_var, c = src_c.T, dst_c.T, dst_var.T, c[:, ::-1].copy()
+        src_c, dst_c, dst_var = (np.ascontiguousarray(a.T) for a in (src_c, dst_c, dst_var))
+        c = c[:, ::-1].copy()
     h, w = src_c.shape
     nd = int(np.ceil(max_shift_px / s)) + 1
     c[:, 0] = np.clip(c[:, 0], r, w - 1 - r)
@@ -87,9 +88,10 @@ def line_search(src_c: np.ndarray, dst_c: np.ndarray, dst_var: np.ndarray, pts: 
     # candidate centres x0 .. x0 + nd − 1 on the same row; the image padded
     # with zeros (and the variance with −1: not compared) so that all fit
     pad = nd + r
-    band_img = np.pad(dst_c, ((r, r), (pad, pad)))
-    var_img = np.pad(dst_var, ((0, 0), (nd, nd)), constant_values=-1.0)
-    var_img[:, nd:nd + r] = var_img[:, nd + w - r:nd + w] = -1.0   # patch off the image
+    band_img = np.zeros((h + 2 * r, w + 2 * pad), np.float32)
+    band_img[r:r + h, pad:pad + w] = dst_c
+    var_img = np.full((h, w + 2 * nd), -1.0, np.float32)
+    var_img[:, nd + r:nd + w - r] = dst_var[:, r:w - r]          # patch off the image: −1
     x0 = c[:, 0] - (nd - 1) if sign < 0 else c[:, 0]
     band = sliding_window_view(band_img, (k, nd - 1 + k))[c[:, 1], x0 + pad - r]
     var = sliding_window_view(var_img, nd, axis=1)[c[:, 1], x0 + nd]
