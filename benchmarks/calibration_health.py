@@ -62,7 +62,7 @@ def one_row(preset, distance_m, seed, camera=None, key=None, angle=0.0) -> dict:
     # the sensor's rates and the decision without the calibration check (as
     # the code was before it): a fault empties the obstacle cloud the
     # evaluation rates, so the rates are measured with the check off
-    with mock.patch.object(monitor, "calibration_faults", lambda images: []):
+    with mock.patch.object(image_checks, "calibration_faults", lambda images: []):
         results, _sim, outputs = pipeline.evaluate(sc)
     out = outputs["trino"]
     if IMAGES_DIR is not None:            # for re-judging without rendering again
