@@ -378,3 +378,14 @@ def test_detection_range_is_where_a_6_percent_target_falls_below_the_threshold(i
     far = tof.measure(ir.scene(wall(3.5, material=black)), np.random.default_rng(1))
     assert np.isfinite(near.depth[centre]).mean() > 0.95
     assert np.isfinite(far.depth[centre]).mean() < 0.05
+
+
+def test_scattering_and_the_median_are_scenario_keys():
+    from bumperlab.scenario import parse_scenario
+    from bumperlab.sensors import make_sensor
+
+    sc = parse_scenario({"version": 1, "name": "t", "sensors": [
+        {"kind": "tof", "scattering": True, "median_filter": False}, {"kind": "tof", "name": "d"}]})
+    on, default = (make_sensor(sc.sensor_name(i), c) for i, c in enumerate(sc.sensors))
+    assert on.scatters and not on.median_filtered
+    assert not default.scatters and default.median_filtered

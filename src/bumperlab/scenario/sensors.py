@@ -295,6 +295,10 @@ class TofConfig(_SensorBase):
     amplitude_threshold : float, optional
         Smallest valid amplitude, 0–1 of a saturating return; None = the
         device's default.
+    median_filter, scattering : bool, optional
+        The driver's 3x3 median of the distance image, and the in-camera
+        scattering (:mod:`bumperlab.sensors.tof_optics`); None = the
+        device's default (median on, scattering off).
     """
 
     kind: Literal["tof"]
@@ -303,6 +307,8 @@ class TofConfig(_SensorBase):
     modulation_hz: _upto(1e9) = 20e6
     subrays: Annotated[SquareCount, Field(ge=1, le=256)] = 16
     amplitude_threshold: _upto(1, zero=True) | None = None
+    median_filter: bool | None = None
+    scattering: bool | None = None
 
     RAY_KEYS: ClassVar[tuple[str, ...]] = ("resolution", "subrays")
 
