@@ -38,7 +38,7 @@ def make_sensor(name: str, config):
     Raises
     ------
     InputError
-        The kind is not built yet.
+        The kind is not registered.
     """
     import importlib
 
@@ -47,10 +47,7 @@ def make_sensor(name: str, config):
         raise InputError(f"sensor '{name}': unknown kind {getattr(config, 'kind', None)!r} "
                          f"(known: {', '.join(sorted(_REGISTRY))})")
     module_name, cls_name = target.split(":")
-    try:
-        module = importlib.import_module(module_name)
-        cls = getattr(module, cls_name)
-    except (ImportError, AttributeError):
-        raise InputError(f"sensor '{name}': kind '{config.kind}' is not available in this "
-                         "version of bumperlab") from None
+    # a registered module that does not import is bumperlab's bug, not the
+    # user's input: it propagates (the CLI reports an internal error, exit 1)
+    cls = getattr(importlib.import_module(module_name), cls_name)
     return cls(name=name, config=config)
