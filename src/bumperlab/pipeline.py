@@ -12,6 +12,7 @@ import time
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,7 +24,14 @@ from bumperlab.io.outdir import check_out_dir  # noqa: F401  (pipeline.check_out
 from bumperlab.io.outputs import write_captures, write_detections, write_resolved_scenario
 from bumperlab.scenario import Scenario, load_scenario
 from bumperlab.sensors import make_sensor
-from bumperlab.sensors.base import DepthCapture, ScanCapture, StereoCapture
+from bumperlab.sensors.base import DepthCapture, ScanCapture, Sensor, StereoCapture
+
+if TYPE_CHECKING:       # the stages these types come from load only when used
+    from bumperlab.bumper.decision import BumperDecision
+    from bumperlab.evaluation.evaluate import SensorEvaluation
+    from bumperlab.rig.items import Rig
+    from bumperlab.stereo.types import StereoResult
+    from bumperlab.world.scene import Scene
 
 RESULTS_SCHEMA = "bumperlab.results/1"
 
@@ -46,25 +54,29 @@ def sensor_key(name: str) -> int:
 
 @dataclass
 class SimulatedScene:
-    """A scenario made concrete: the rig placed, the world built, sensors made."""
+    """A scenario made concrete: the rig placed (None: an empty scene), the
+    world built, the sensors made (by name)."""
 
     scenario: Scenario
-    rig: object
-    scene: object
-    sensors: dict
+    rig: Rig | None
+    scene: Scene
+    sensors: dict[str, Sensor]
 
 
 @dataclass
 class SensorOutput:
-    """What one sensor captured and what the detector made of it."""
+    """What one sensor captured, what the detector made of it (``stereo`` for
+    a camera rig), the bumper's decision and, with a ground truth, the
+    evaluation (:func:`evaluate`)."""
 
-    sensor: object
-    capture: object
+    sensor: Sensor
+    capture: StereoCapture | DepthCapture | ScanCapture
     cloud: PointCloud | None = None
     obstacles: PointCloud | None = None
-    stereo: object = None
-    decision: object = None
-    timing_ms: dict = field(default_factory=dict)
+    stereo: StereoResult | None = None
+    decision: BumperDecision | None = None
+    evaluation: SensorEvaluation | None = None
+    timing_ms: dict[str, float] = field(default_factory=dict)
 
     @property
     def evaluated_cloud(self) -> PointCloud | None:
