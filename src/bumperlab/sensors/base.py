@@ -144,20 +144,11 @@ class Sensor(ABC):
         return 0.0
 
     def distance_m(self, points: np.ndarray) -> np.ndarray:
-        """The distance of vehicle-frame points in the metric the sensor's
-        range limits (:attr:`min_range_m`, :attr:`max_range_m`) apply to.
-
-        Parameters
-        ----------
-        points : (n, 3) float
-            Vehicle frame, metres.
-
-        Returns
-        -------
-        (n,) float
-            Metres: the depth along the optical axis (camera z) for a sensor
-            with a ``camera``, else the distance from :meth:`origin`.
-        """
+        """The distance of (n, 3) vehicle-frame points, (n,) metres, in the
+        metric the sensor's range limits (:attr:`min_range_m`,
+        :attr:`max_range_m`) apply to: the depth along the optical axis
+        (camera z) for a sensor with a ``camera``, else the distance from
+        :meth:`origin`."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         T = self.T_vehicle_sensor
         if getattr(self, "camera", None) is None:

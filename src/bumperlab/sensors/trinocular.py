@@ -250,16 +250,8 @@ class StereoCamera(Sensor):
         Left's image facing away from the partner lies a strip f·B/Z pixels
         wide that Left sees and the matcher never measures (a stereo pair
         yawed 26° right saw the path's left edge at its stop zone's end only
-        with Left). Calibrated poses, as the matcher assumes them.
-
-        Parameters
-        ----------
-        points : (n, 3) float
-            Vehicle frame, metres.
-
-        Returns
-        -------
-        (n,) bool
+        with Left). Calibrated poses, as the matcher assumes them. Parameters
+        and result as :meth:`Sensor.in_view <bumperlab.sensors.base.Sensor.in_view>`.
         """
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         pairs = getattr(self.config, "pairs", "horizontal")
