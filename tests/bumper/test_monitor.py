@@ -211,6 +211,22 @@ def test_the_partner_is_searched_over_the_disparity_range(lens):
     assert len(f) == 1 and "camera 'left'" in f[0]
 
 
+def test_content_nearer_than_the_matchers_range_is_no_covered_lens(lens):
+    # a textured plane 0.7 m away (143 px of disparity, a rack beside a
+    # narrow aisle) with a blank panel on it: flat in every camera at its
+    # true shift, which lies beyond the matchers' 1 m (100 px)
+    for seed in (24, 25):
+        rng = np.random.default_rng(seed)
+        assert texture_faults(lens.capture(rng, disparity_px=143,
+                                           flat=(150, 350, 200, 300))) == []
+    # ... and a lens covered there is still caught, in every camera
+    rng = np.random.default_rng(26)
+    near = lens.capture(rng, disparity_px=143)
+    for camera in ("left", "right", "up"):
+        f = texture_faults(lens.covered(near, camera, (180, 300, 240, 400), rng))
+        assert len(f) == 1 and f"camera {camera!r}" in f[0]
+
+
 def test_frame_image_faults_judge_images_alone_first(lens):
     rng = np.random.default_rng(23)
     cap = lens.capture(rng)

@@ -60,9 +60,14 @@ FLAT_EDGE_FRACTION = 0.02
 #: least this share (2.2x the most the rendered scenes show, see above).
 TEXTURED_EDGE_FRACTION = 0.25
 #: Nearest depth the cross-check looks for a tile's match at, metres: the
-#: disparity range is 0 .. f·B / this (the stereo matchers' default
-#: ``min_distance_m``; 100 px for f = 500 px, B = 0.2 m).
-TEXTURE_NEAR_M = 1.0
+#: disparity range is 0 .. f·B / this (200 px for f = 500 px, B = 0.2 m).
+#: Nearer than the matchers' ``min_distance_m`` (1 m): a blank panel 0.7 m
+#: beside the path (143 px) is seen flat in both cameras at its true shift,
+#: which a 1 m search never reached (a false STOP in a narrow aisle). Not the
+#: calibration check's 0.3 m (333 px): a search that wide reaches past the
+#: image's border from most tiles, and those are not judged, so a covered
+#: lens over the centre would go unseen (tests/bumper/test_monitor.py).
+TEXTURE_NEAR_M = 0.5
 
 
 def _full_scale(dtype: np.dtype) -> float:
