@@ -26,3 +26,27 @@ def test_run_with_the_right_camera_pitched_is_not_clear_and_names_calibration(tm
     assert -3.0 < offset < -2.2
     # the resolved scenario keeps the key
     assert "pitch_deg: 0.3" in (out / "scenario.resolved.yaml").read_text()
+
+
+def test_run_with_the_right_camera_yawed_is_not_clear_and_names_the_disparities(tmp_path):
+    # Right yawed 0.3° keeps the epipolar lines and shifts every Left–Right
+    # disparity by 500·tan(0.3°) = 2.6 px (depths biased): before the
+    # disparity agreement check nothing saw it (the decision came from the
+    # biased cloud); now a sensor fault names it
+    sc = tmp_path / "yaw.yaml"
+    sc.write_text("version: 1\nname: yaw-trino\nseed: 1\nenvironment: {preset: basement}\n"
+                  "rig: {model: pallet, distance_m: 6.0}\n"
+                  "sensors: [{kind: trinocular, name: trino,\n"
+                  "           miscalibration: [{camera: right, yaw_deg: 0.3}]}]\n"
+                  "ground_truth: exact\n")
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "bumperlab.cli", "run", str(sc), "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "results.json").read_text())
+    trino = res["sensors"]["trino"]["bumper"]
+    assert trino["decision"] != "clear" and res["bumper"]["decision"] != "clear"
+    assert trino["decision"] == "stop"
+    assert "disparities disagree" in trino["reason"] and "calibration" in trino["reason"]
+    by = float(trino["reason"].split("disagree by ")[1].split(" px")[0])
+    assert 2.0 < abs(by) < 3.3

@@ -143,3 +143,36 @@ def test_a_stereo_pair_is_judged_on_its_one_pair():
     pair = replace(cap, images={k: cap.images[k] for k in ("left", "right")}, baseline_lu_m=None)
     assert [po.pair for po in epipolar_offsets(pair)] == ["Left–Right"]
     assert len(calibration_faults(pair)) == 1
+
+
+@pytest.mark.parametrize("camera, shift, planted", [
+    ("right", (2.6, 0.0, 0.0), -2.6),   # Right yawed 0.3°: d_LR 2.6 px smaller, lines kept
+    ("up", (0.0, -2.6, 0.0), 2.6),      # Up pitched 0.3°: d_UL 2.6 px smaller
+])
+def test_a_disparity_bias_of_one_pair_is_a_fault(camera, shift, planted):
+    cap = _capture(np.random.default_rng(7), **{camera: shift})
+    assert all(abs(po.offset_px) < 0.15 for po in epipolar_offsets(cap))   # lines kept
+    f = calibration_faults(cap)
+    assert len(f) == 1
+    assert f[0].startswith("implausible: Left–Right and Up–Left disparities disagree by ")
+    assert "calibration" in f[0]
+    measured = float(f[0].split("disagree by ")[1].split(" px")[0])
+    assert measured == pytest.approx(planted, abs=0.2)
+    assert frame_image_faults(cap) and "disparities disagree" in frame_image_faults(cap)[0]
+
+
+def test_agreeing_disparities_are_silent_at_any_depth():
+    from bumperlab.bumper.calibration import epipolar_offsets as offsets
+    from bumperlab.bumper.disparity_agreement import (MAX_DISPARITY_DISAGREEMENT_PX,
+                                                      disparity_disagreement)
+
+    for disparity in (12.0, 30.0, 55.0):
+        cap = _capture(np.random.default_rng(8), disparity=disparity)
+        lr, ul = offsets(cap)
+        med, se, n = disparity_disagreement(lr.along_px, ul.along_px, lr.fb_px, ul.fb_px)
+        assert n > 100 and abs(med) < 0.1 and se < 0.05
+        assert calibration_faults(cap) == []
+    # just below and above the threshold
+    rng = np.random.default_rng(9)
+    assert calibration_faults(_capture(rng, right=(0.6 * MAX_DISPARITY_DISAGREEMENT_PX, 0, 0))) == []
+    assert len(calibration_faults(_capture(rng, right=(1.5 * MAX_DISPARITY_DISAGREEMENT_PX, 0, 0)))) == 1

@@ -25,11 +25,12 @@ were chosen on rendered scenes, see ``docs/decisions/001-calibration-health.md``
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
+from bumperlab.bumper.disparity_agreement import disparity_faults
 from bumperlab.bumper.epipolar_search import coarse, line_search, patch_variance
 
 #: Largest offset across the epipolar lines a strip of matches (or the line
@@ -120,6 +121,12 @@ class PairOffset:
         magnitude, pixels (NaN with fewer than :data:`MIN_STRIP_MATCHES`
         matches); the latter judged against :data:`GROSS_OFFSET_PX` whatever
         the scatter (a roll's offsets change sign across the view).
+    along_px : ndarray or None
+        Each Left corner's shift along the line (its disparity, u_L − u_R or
+        v_U − v_L), pixels, NaN where not matched; for
+        :mod:`~bumperlab.bumper.disparity_agreement`.
+    fb_px : float
+        The pair's focal length times baseline, pixel·metres.
     """
 
     pair: str
@@ -130,6 +137,8 @@ class PairOffset:
     line_px: tuple = (float("nan"), float("nan"))
     median_px: float = float("nan")
     median_abs_px: float = float("nan")
+    along_px: np.ndarray | None = field(default=None, repr=False, compare=False)
+    fb_px: float = float("nan")
 
     @property
     def offset_px(self) -> float:
@@ -343,7 +352,9 @@ def epipolar_offsets(capture) -> list[PairOffset]:
         med = mag = float("nan")
         if n_ok >= MIN_STRIP_MATCHES:
             med, mag = float(np.median(across[ok])), float(np.median(np.abs(across[ok])))
-        out.append(PairOffset(label, direction, len(p), n_ok, strips, ends, med, mag))
+        along_ok = np.where(ok, along, np.nan).astype(np.float64)
+        out.append(PairOffset(label, direction, len(p), n_ok, strips, ends, med, mag,
+                              along_ok, fb))
     return out
 
 
@@ -363,12 +374,14 @@ def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX
         One ``implausible:`` line per pair that is off (a strip or line end
         beyond ``max_offset_px``; else the matches' median magnitude beyond
         :data:`GROSS_OFFSET_PX`; else too few corners found again), naming
-        the pair and the measured offset, pixels. A frame with too few good corners to
+        the pair and the measured offset, pixels; then a trinocular rig's
+        disparity disagreement (:func:`~bumperlab.bumper.disparity_agreement.disparity_faults`). A frame with too few good corners to
         judge (no strip with :data:`MIN_STRIP_MATCHES` consistent matches)
         gives none: its stereo cloud is as thin, and judged by its points.
     """
     faults = []
-    for po in epipolar_offsets(capture):
+    pos = epipolar_offsets(capture)
+    for po in pos:
         off = po.offset_px
         strips = "/".join("n/a" if not np.isfinite(s) else f"{s:+.2f}"
                           for s in po.strip_px + tuple(po.line_px))
@@ -385,4 +398,4 @@ def calibration_faults(capture, *, max_offset_px: float = MAX_EPIPOLAR_OFFSET_PX
             faults.append(f"implausible: {po.pair}: only {po.matches} of {po.corners} corners "
                           "found again in the partner camera: calibration lost, a camera has "
                           "moved or sees another view")
-    return faults
+    return faults + disparity_faults(pos)
