@@ -12,6 +12,7 @@ without the calibration check, and the check's measured offsets.
     # after a change of the check only: judge the kept images again
     PYTHONPATH=src python benchmarks/calibration_health.py --healthy   # healthy margins
     PYTHONPATH=src python benchmarks/calibration_health.py --near      # near content
+    PYTHONPATH=src python benchmarks/calibration_health.py --agreement # disparity agreement
     PYTHONPATH=src python benchmarks/calibration_health.py --out /tmp/calib.jsonl --images /tmp/img --rejudge
 
 Scenes: ``choice`` (the threshold was chosen on these) and ``verify`` (looked
@@ -272,6 +273,49 @@ def healthy(scenarios=None) -> None:
               f"fault: {n}")
 
 
+def agreement_drifts() -> list:
+    """(set, scenario): epipolar-preserving drifts (Right's yaw, Up's pitch)
+    of ±0.3° and 0.1°, alone, and both at 0.3° (unseen by design)."""
+    from bumperlab.scenario import parse_scenario
+
+    def one(preset, model, dist, seed, mis):
+        tag = "+".join(f"{m['camera']}-{k}{v:+g}" for m in mis for k, v in m.items()
+                       if k != "camera")
+        return ("drift", parse_scenario({
+            "version": 1, "name": f"{preset}-{dist:g}m-{tag}", "seed": seed,
+            "environment": {"preset": preset}, "rig": {"model": model, "distance_m": dist},
+            "sensors": [{"kind": "trinocular", "name": "trino", "miscalibration": mis}],
+            "ground_truth": "exact"}))
+
+    out = []
+    for scene in (("workshop", "paper4", 4.0, 0), ("basement", "pallet", 6.0, 1)):
+        for cam, key in (("right", "yaw_deg"), ("up", "pitch_deg")):
+            out += [one(*scene, [{"camera": cam, key: a}]) for a in (0.3, -0.3, 0.1)]
+    out.append(one("basement", "pallet", 6.0, 1,
+                   [{"camera": "right", "yaw_deg": 0.3}, {"camera": "up", "pitch_deg": 0.3}]))
+    return out
+
+
+def agreement() -> None:
+    """Per scene: the disparity disagreement of Left–Right and Up–Left (median,
+    standard error, corners matched in both), healthy scenes then drifts."""
+    from bumperlab import pipeline
+    from bumperlab.bumper.calibration import epipolar_offsets
+    from bumperlab.bumper.disparity_agreement import disparity_disagreement
+
+    print("| set | scene | disagreement, px | standard error, px | corners in both |")
+    print("|---|---|---|---|---|")
+    for name, sc in healthy_scenarios() + near_scenarios() + agreement_drifts():
+        sim = pipeline.build(sc)
+        rngs = pipeline._sensor_rngs(sim)
+        for sname, sensor in sim.sensors.items():
+            if sensor.kind != "trinocular":
+                continue
+            lr, ul = epipolar_offsets(sensor.capture(sim.scene, rngs[sname]))
+            med, se, n = disparity_disagreement(lr.along_px, ul.along_px, lr.fb_px, ul.fb_px)
+            print(f"| {name} | {sc.name} | {med:+.2f} | {se:.2f} | {n} |", flush=True)
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, help="append the sweep's rows to this JSON-lines file")
@@ -283,6 +327,8 @@ if __name__ == "__main__":
                     help="the check on healthy rigs with near content (0.6–1 m)")
     ap.add_argument("--rejudge", action="store_true",
                     help="judge the rows of --out again from the images of --images")
+    ap.add_argument("--agreement", action="store_true",
+                    help="the disparity agreement on healthy and drifted scenes")
     args = ap.parse_args()
     if args.images:
         args.images.mkdir(parents=True, exist_ok=True)
@@ -297,3 +343,5 @@ if __name__ == "__main__":
         healthy()
     if args.near:
         healthy(near_scenarios())
+    if args.agreement:
+        agreement()
