@@ -162,6 +162,62 @@ def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="Output folder
     _guard(run_demo, out, quick=quick)
 
 
+def _campaign(campaign_file, out, workers, scheduler, expand, summarize):
+    """The ``campaign`` command's work (its checks of the options first)."""
+    from bumperlab.campaign import runner
+    from bumperlab.campaign.spec import expanded_yaml, load_campaign
+
+    if summarize is not None:
+        if campaign_file is not None or expand:
+            raise InputError("campaign: --summarize DIR takes no campaign file and no --expand")
+        s = runner.summarize(summarize)
+        typer.echo(f"campaign {printable(s['campaign'])}: summary of {s['jobs_done']} jobs → "
+                   f"{printable(str(summarize))}/summary.json", err=True)
+        return
+    if campaign_file is None:
+        raise InputError("campaign: give a campaign file (CAMPAIGN.yaml), or --summarize DIR")
+    if expand:
+        _campaign_, jobs = load_campaign(campaign_file)
+        typer.echo(expanded_yaml(jobs), nl=False)
+        return
+    if out is None:
+        raise InputError("campaign: --out DIR is required to run a campaign")
+    try:
+        runner.run_campaign(campaign_file, out, workers=workers, scheduler=scheduler)
+    except KeyboardInterrupt:
+        typer.echo(f"bumperlab: interrupted; the finished jobs are stored in {printable(str(out))}"
+                   "; run the same command again to resume", err=True)
+        raise typer.Exit(130) from None
+
+
+@app.command()
+def campaign(campaign_file: Optional[Path] = typer.Argument(
+                 None, help="Campaign file (YAML, CONTRACT 1.1).", show_default=False,
+                 metavar="CAMPAIGN.yaml"),
+             out: Optional[Path] = typer.Option(
+                 None, "--out", help="The campaign's store; a rerun resumes it.", metavar="DIR"),
+             workers: Optional[int] = typer.Option(
+                 None, "--workers", min=1, help="Local Dask worker processes (default: cores)."),
+             scheduler: Optional[str] = typer.Option(
+                 None, "--scheduler", help="Run on this Dask scheduler instead.",
+                 metavar="tcp://HOST:PORT"),
+             expand: bool = typer.Option(False, "--expand",
+                                         help="Print the jobs as scenario YAML documents."),
+             summarize: Optional[Path] = typer.Option(
+                 None, "--summarize", help="Rebuild summary and report from a store.",
+                 metavar="DIR")):
+    """Many scenes on Dask: resumable store, summary with 95 % intervals, report.\f
+
+    Parameters
+    ----------
+    campaign_file : Path, optional
+        The campaign (not with ``--summarize``).
+    out, workers, scheduler, expand, summarize
+        The options, as their help says.
+    """
+    _guard(_campaign, campaign_file, out, workers, scheduler, expand, summarize)
+
+
 @app.command("stereo-eval")
 def stereo_eval(dataset: str = typer.Option("motorcycle", "--dataset",
                                             help="Stereo dataset shipped with a package."),

@@ -56,7 +56,7 @@ def view3d(sim, outputs) -> dict:
     return view
 
 
-def _colourised(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
+def colourised(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
     """A float map (nan = none) as a false-colour BGR image, black where none."""
     import cv2
 
@@ -107,7 +107,7 @@ def write_previews(scene_dir: Path, outputs) -> None:
                     hi = np.nanmax(arr) if np.isfinite(arr).any() else 1.0
                     maps[key] = (arr, 0.0, hi)
         for key, (arr, lo, hi) in maps.items():
-            ok, buf = cv2.imencode(".png", _colourised(arr, lo, hi))
+            ok, buf = cv2.imencode(".png", colourised(arr, lo, hi))
             write_bytes_atomic(scene_dir / name / "preview" / f"{key}.png", buf.tobytes())
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from bumperlab.evaluation.rates import summarise
 
 SUMMARY_SCHEMA = "bumperlab.summary/1"
@@ -41,3 +43,132 @@ def summarise_results(results: list[dict]) -> dict:
             rows.append({"sensor": name, "kind": kinds[name], "distance_m": dist, "object": obj,
                          **stats})
     return {"schema": SUMMARY_SCHEMA, "rows": rows}
+
+
+#: Rates and interval bounds are rounded to this many decimals (what they mean).
+RATE_DECIMALS = 4
+#: Jobs named per row as the worst (lowest TPR first).
+N_WORST = 5
+
+
+def _r(v):
+    return None if v is None else round(float(v), RATE_DECIMALS)
+
+
+def _ci(v):
+    return None if v is None else [_r(v[0]), _r(v[1])]
+
+
+def _bin_of(value, edges):
+    """Index of the bin [e_i, e_i+1) holding ``value`` (the last bin closed); None outside."""
+    if value is None or not edges:
+        return None
+    for i, (lo, hi) in enumerate(zip(edges, edges[1:])):
+        if lo <= value < hi or (i == len(edges) - 2 and value == hi):
+            return i
+    return None
+
+
+def _counts(decisions: list[str]) -> dict:
+    from bumperlab.evaluation.intervals import wilson_interval
+
+    n = len(decisions)
+    counts = {d: decisions.count(d) for d in ("stop", "slow", "clear")}
+    return {**counts, "n_jobs": n,
+            "stop_rate": _r(counts["stop"] / n) if n else None,
+            "stop_rate_ci": _ci(wilson_interval(counts["stop"], n)),
+            "not_clear_rate_ci": _ci(wilson_interval(n - counts["clear"], n))}
+
+
+def _decision_counts(by_job: dict, empty: set) -> dict:
+    """Counts over all jobs, and apart over empty scenes (their STOPs are false)
+    and scenes with a rig."""
+    ids = sorted(by_job)
+    return {**_counts([by_job[j] for j in ids]),
+            "empty_scenes": _counts([by_job[j] for j in ids if j in empty]),
+            "rig_scenes": _counts([by_job[j] for j in ids if j not in empty])}
+
+
+def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
+                       bins: dict | None = None) -> dict:
+    """CONTRACT 1.1's campaign ``summary.json`` from the store's rows alone.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`bumperlab.campaign.store.read_rows`, ordered by job id.
+    campaign : str
+        The campaign's name.
+    jobs_total : int
+        Jobs the campaign expands into (``jobs_done`` may be fewer).
+    bins : dict, optional
+        ``{dotted key: edges}`` (one key): rows are grouped per bin of that
+        parameter (``bin`` null for a job outside the edges, or without bins).
+
+    Returns
+    -------
+    dict
+        ``rows`` per sensor × bin × item: pooled ``tp``, ``fn``, ``fp``, ``tn``,
+        mean and σ over jobs (population), ``tpr_ci`` / ``fpr_ci`` (95 %
+        Wilson at the jobs' effective number of trials,
+        :func:`bumperlab.evaluation.intervals.pooled_interval`), ``n_jobs``,
+        ``share_tpr_below_0_5``, ``worst_jobs``; ``decisions`` per sensor and
+        ``fused_decisions`` (counts, ``stop_rate_ci``, ``not_clear_rate_ci``,
+        Wilson over jobs; also apart for ``empty_scenes``, where a STOP is
+        false, and ``rig_scenes``); ``jobs_done``, ``jobs_failed``, ``failed_jobs``.
+        Only stored numbers enter: no timing, so equal stores give equal bytes.
+    """
+    from bumperlab.evaluation.intervals import pooled_interval
+
+    (bin_key, edges), = (bins or {None: []}).items()
+    failed = {r["job_id"]: r["error"] for r in rows if r.get("error")}
+    ok = [r for r in rows if not r.get("error")]
+    groups: dict = {}
+    decisions: dict = {}
+    fused: dict = {}
+    empty: set = set()
+    for r in ok:
+        decisions.setdefault((r["sensor"], r["kind"]), {})[r["job_id"]] = r["decision"]
+        fused[r["job_id"]] = r["fused_decision"]
+        if r["distance_m"] is None:
+            empty.add(r["job_id"])
+        if r["item"] is None:
+            continue
+        b = _bin_of(r.get(bin_key), edges) if bin_key else None
+        groups.setdefault((r["sensor"], r["kind"], b, r["item"]), []).append(r)
+    out_rows = []
+    order = {name: i for i, (name, _k) in enumerate(decisions)}
+    for (sensor, kind, b, item) in sorted(groups, key=lambda g: (
+            order[g[0]], -1 if g[2] is None else g[2], g[3])):
+        g = groups[(sensor, kind, b, item)]
+        tprs = [x["tpr"] for x in g if x["tpr"] is not None]
+        fprs = [x["fpr"] for x in g if x["fpr"] is not None]
+        sums = {k: int(sum(x[k] for x in g)) for k in ("tp", "fn", "fp", "tn")}
+        dists = [x["distance_m"] for x in g if x["distance_m"] is not None]
+        worst = sorted((x for x in g if x["tpr"] is not None), key=lambda x: (x["tpr"], x["job_id"]))
+        out_rows.append({
+            "sensor": sensor, "kind": kind,
+            "distance_m": round(float(np.mean(dists)), 3) if dists else None,
+            "bin": None if b is None else [edges[b], edges[b + 1]],
+            "object": item,
+            "tpr_mean": _r(np.mean(tprs)) if tprs else None,
+            "tpr_std": _r(np.std(tprs)) if tprs else None,
+            "fpr_mean": _r(np.mean(fprs)) if fprs else None,
+            "fpr_std": _r(np.std(fprs)) if fprs else None,
+            "n_scenes": len(g), "n_jobs": len(g), **sums,
+            "tpr_ci": _ci(pooled_interval([x["tp"] for x in g], [x["tp"] + x["fn"] for x in g])),
+            "fpr_ci": _ci(pooled_interval([x["fp"] for x in g], [x["fp"] + x["tn"] for x in g])),
+            "share_tpr_below_0_5": _r(np.mean([t < 0.5 for t in tprs])) if tprs else None,
+            "worst_jobs": [x["job_id"] for x in worst[:N_WORST]],
+        })
+    done = sorted({r["job_id"] for r in rows})
+    return {
+        "schema": SUMMARY_SCHEMA, "campaign": campaign, "bin_key": bin_key,
+        "interval": "95 % Wilson; rates pooled over jobs at their effective number of trials",
+        "jobs_total": jobs_total, "jobs_done": len(done), "jobs_failed": len(failed),
+        "failed_jobs": [{"job_id": j, "error": failed[j]} for j in sorted(failed)],
+        "decisions": {name: {"kind": kind, **_decision_counts(d, empty)}
+                      for (name, kind), d in decisions.items()},
+        "fused_decisions": _decision_counts(fused, empty),
+        "rows": out_rows,
+    }
