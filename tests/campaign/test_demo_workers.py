@@ -92,5 +92,5 @@ def test_a_worker_writes_nothing_once_its_owner_is_gone(tmp_path, monkeypatch):
     stage.mkdir()
     monkeypatch.setattr(lifeline, "_owner", {"pid": 123, "ppid": 123})   # not our parent
     with pytest.raises(RuntimeError, match="has ended"):
-        demo._run_scene((scenario.model_dump_json(), str(stage / "scenes" / "s")))
+        demo._run_scene(scenario.model_dump_json(), str(stage / "scenes" / "s"))
     assert list(stage.iterdir()) == []

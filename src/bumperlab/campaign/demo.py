@@ -4,7 +4,8 @@ Three scenes, as in the thesis: a corridor with a glossy floor (reflections)
 and lamp shadows on the walls, a workshop corner, and an open hall with a
 varied background; the paper4 rig at 3, 5 and 7 m; the trinocular sparse-edge
 bumper, a Kinect and a TOF camera; ground truth from the 2D lidar and the
-reflector. Each scene runs in its own process (two at a time).
+reflector. The scenes run on a Dask ``LocalCluster`` (two workers by default,
+:func:`bumperlab.campaign.runner.dask_client`), each writing its own folder.
 """
 
 from __future__ import annotations
@@ -12,10 +13,8 @@ from __future__ import annotations
 import json
 import os
 import re
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from bumperlab.campaign.lifeline import bind_to_owner
 from bumperlab.campaign.summary import summarise_results
 from bumperlab.io.atomic import json_dumps, staged_output, write_text_atomic
 from bumperlab.text import printable
@@ -92,9 +91,8 @@ def scene_folders(names: list[str]) -> list[str]:
     return out
 
 
-def _run_scene(args) -> dict:
+def _run_scene(scenario_json: str, scene_dir: str) -> dict:
     """Worker: evaluate one scenario and write its artifacts; returns results."""
-    scenario_json, scene_dir = args
     from bumperlab.campaign.artifacts import write_scene_artifacts
     from bumperlab.campaign.lifeline import owner_alive
     from bumperlab.pipeline import evaluate
@@ -120,7 +118,7 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
     quick : bool
         One scene per distance.
     workers : int, optional
-        Processes (default: up to 2).
+        Dask worker processes (default: up to 2).
     scenarios : list of Scenario, optional
         Run these instead of the built-in ones (tests, custom campaigns).
     console : rich.console.Console, optional
@@ -135,6 +133,7 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
+    from bumperlab.campaign.runner import dask_client
     from bumperlab.report.html import write_report
     from bumperlab.report.tables import print_tables
 
@@ -149,10 +148,10 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
                       TimeElapsedColumn(), console=console) as progress:
             task = progress.add_task("demo scenes", total=len(jobs))
             # workers die with this process (bumperlab.campaign.lifeline)
-            with ProcessPoolExecutor(max_workers=workers, initializer=bind_to_owner,
-                                     initargs=(os.getpid(),)) as pool:
-                for res in pool.map(_run_scene, jobs):
-                    results.append(res)
+            with dask_client(workers) as client:
+                futures = [client.submit(_run_scene, *job, pure=False) for job in jobs]
+                for fut in futures:     # in scene order: the summary does not depend on timing
+                    results.append(fut.result())
                     progress.advance(task)
         summary = summarise_results(results)
         write_text_atomic(stage / "summary.json", json_dumps(summary))
