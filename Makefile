@@ -28,6 +28,7 @@ test: $(STAMP) browser
 
 bench: $(STAMP)
 	$(BIN)/bumperlab bench --json
+	$(BIN)/bumperlab bench --campaign --json
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -256,7 +256,9 @@ def stereo_eval(dataset: str = typer.Option("motorcycle", "--dataset",
 
 
 @app.command()
-def bench(as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
+def bench(as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+          campaign: bool = typer.Option(False, "--campaign",
+                                        help="Time 20 campaign jobs on 1 and on 2 workers.")):
     """Benchmarks: one trinocular frame against cv2.StereoBM, rendering, sensors.\f
 
     Parameters
@@ -264,8 +266,13 @@ def bench(as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
     as_json : bool
         ``--json``: print :func:`~bumperlab.campaign.bench.run_bench`'s JSON
         instead of ``key: value`` lines.
+    campaign : bool
+        ``--campaign``: :func:`~bumperlab.campaign.bench_campaign.bench_campaign` instead.
     """
-    from bumperlab.campaign.bench import run_bench
+    if campaign:
+        from bumperlab.campaign.bench_campaign import bench_campaign as run_bench
+    else:
+        from bumperlab.campaign.bench import run_bench
 
     res = _guard(run_bench)
     typer.echo(json.dumps(res, indent=2) if as_json else

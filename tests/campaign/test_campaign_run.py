@@ -107,3 +107,25 @@ def test_killed_with_sigkill_resumes_without_rerunning_stored_jobs(campaign, tmp
     assert {k: after[k] for k in stored} == stored      # not one stored job reran
     assert len(after) == N_JOBS
     assert (killed / "summary.json").read_bytes() == (out / "summary.json").read_bytes()
+
+
+def test_jobs_go_to_a_running_scheduler(tmp_path):
+    from distributed import LocalCluster
+
+    doc = {**CAMPAIGN, "name": "remote", "jobs": 2, "sweep": {}}
+    path = tmp_path / "remote.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+        summary = run_campaign(path, tmp_path / "out", scheduler=cluster.scheduler_address)
+    assert (summary["jobs_done"], summary["jobs_failed"]) == (2, 0)
+    assert len(_stored(tmp_path / "out")) == 2
+
+
+def test_an_unreachable_scheduler_is_bad_input_and_leaves_nothing(tmp_path):
+    from bumperlab.errors import InputError
+
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump({**CAMPAIGN, "jobs": 1, "sweep": {}}))
+    with pytest.raises(InputError, match="cannot connect"):
+        run_campaign(path, tmp_path / "out", scheduler="tcp://127.0.0.1:9")
+    assert not (tmp_path / "out").exists()

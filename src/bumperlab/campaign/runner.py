@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from bumperlab.campaign.job import run_job
 from bumperlab.campaign.spec import Job, load_campaign
-from bumperlab.campaign.store import open_store, read_rows, scan_store, write_job
+from bumperlab.campaign.store import JOBS, open_store, read_rows, scan_store, write_job
 from bumperlab.campaign.summary import summarise_campaign
 from bumperlab.errors import InputError
 from bumperlab.io.atomic import json_dumps, write_text_atomic
@@ -231,9 +232,16 @@ def run_campaign(campaign_path: str | Path, out_dir: str | Path, *, workers: int
     campaign, jobs = load_campaign(campaign_path)
     if workers is not None and workers < 1:
         raise InputError(f"--workers: must be at least 1, got {workers}")
+    created = not Path(out_dir).exists()
     out = open_store(out_dir, campaign.name)
     write_text_atomic(out / CAMPAIGN_COPY, Path(campaign_path).read_text(encoding="utf-8"))
-    failed = run_jobs(jobs, out, workers=workers, scheduler=scheduler, console=console)
+    try:
+        failed = run_jobs(jobs, out, workers=workers, scheduler=scheduler, console=console)
+    except BaseException:
+        # a store this run made and filled with nothing is not left behind
+        if created and not any((out / JOBS).glob("*.parquet")):
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     summary = summarize(out, console=console)
     console.print(f"campaign {printable(campaign.name)}: {summary['jobs_done']} of "
                   f"{len(jobs)} jobs, {summary['jobs_failed']} failed ({failed} this run) → "
