@@ -260,8 +260,8 @@ def test_nothing_hides_the_front_legs_from_the_lidar_plane(rc, model):
 
 def test_surfaces():
     black = build_rig("paper4", distance_m=3.0)
-    assert black.item("A").surface == "glossy-black"
-    assert {black.item(n).surface for n in "BCDEFGHIJ"} == {"black"}
+    # Paper IV's items are all non-reflective (SPEC §2), the lying cylinder too
+    assert {black.item(n).surface for n in "ABCDEFGHIJ"} == {"black"}
     assert black.item("frame").surface == "frame"
     grey = build_rig("paper4", distance_m=3.0, surface="grey")
     assert {it.surface for it in grey.test_items} == {"grey"}

@@ -71,7 +71,7 @@ def test_describe_names_every_item():
     text = describe("paper4")
     for name in list("ABCDEFGHIJ") + ["frame", "reflector"]:
         assert f"  {name} " in text
-    assert "glossy-black" in text
+    assert "glossy-black" not in text and "glossy-black" in describe("paper3")
     assert "lying45-left" in describe("b56.5-2012")
     assert describe("none").startswith("none")
     with pytest.raises(InputError):

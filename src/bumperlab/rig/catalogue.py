@@ -30,7 +30,7 @@ laser-height cable J in front, and every pair of items is >= 0.3 m apart
 =====  =============================================  ======================================
 item   shape and size                                 placement
 =====  =============================================  ======================================
-A      cylinder Ø200 x 600 mm, glossy black           lying on the floor across the path,
+A      cylinder Ø200 x 600 mm                         lying on the floor across the path,
                                                       centre (0.45, 0.50, 0.10)
 B      cylinder Ø70 x 400 mm                          standing, centre (0.45, −0.15, 0.20)
 C      plate 100 x 500 mm, 10 mm thick (NIST target)  upright, facing the sensor (0°),
@@ -97,8 +97,9 @@ reflector stands on the same post, 0.3 m left of it. It is the low, wide
 obstacle that a floor fit must not take for the floor.
 
 Surfaces: every item has the ``surface`` asked for (black | grey | white),
-except A, which is glossy black when the rig is black (Paper III's lying
-cylinder was glossy), B56.5's cylinders (always black: reflectance < 6 %), the
+except paper3's A, which is glossy black when the rig is black (Paper III's
+lying cylinder was glossy; Paper IV's items are all non-reflective),
+B56.5's cylinders (always black: reflectance < 6 %), the
 frame and the reflector's mount (``frame``) and the reflector
 (``retroreflector``). The frame, the mount and the reflector are not evaluated.
 """
@@ -296,8 +297,7 @@ def _paper4_items(surface: str) -> list[RigItem]:
         return RigItem(name, description, tuple(parts), surface=item_surface)
 
     return [
-        item("A", "lying human, EN 1525 test piece", [LYING_HUMAN.part(_on_floor(0.45, 0.50))],
-             _lying_surface(surface)),
+        item("A", "lying human, EN 1525 test piece", [LYING_HUMAN.part(_on_floor(0.45, 0.50))]),
         item("B", "standing human, EN 1525 test piece",
              [STANDING_HUMAN.part(_on_floor(0.45, -0.15))]),
         item("C", "flat target 500 x 100 mm (NIST, Bostelman), 0°",
