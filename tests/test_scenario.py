@@ -43,7 +43,8 @@ def test_defaults_filled():
     assert d["seed"] == 0
     assert d["rig"]["model"] == "paper4" and d["rig"]["distance_m"] == 5.0
     assert d["sensors"][0]["baseline_m"] == 0.2 and d["sensors"][0]["focal_px"] == 500.0
-    assert d["evaluation"] == {"model": "grid", "cell_m": 0.15, "occupied_fraction": 0.1,
+    assert d["evaluation"] == {"model": "grid", "occupancy": "item", "cell_m": 0.15,
+                               "occupied_fraction": 0.1,
                                "match_radius_m": 0.25}
     assert sc.sensor_name(0) == "trinocular"
 

@@ -291,3 +291,24 @@ def test_a_ghost_in_front_of_a_thin_item_is_as_false_as_one_in_front_of_a_big_on
     # without the ghost, no false positives at all
     clean = run(PointCloud(real, ORIGIN), seed=1)
     assert all(row["fpr"] == 0.0 for row in clean.objects.values())
+
+
+def test_the_thesis_rule_misses_a_perfectly_seen_cable_the_item_rule_finds(run, truth):
+    """Under the thesis' rule (face-on count for every cell) a perfect sensor
+    still misses the 13 mm cable: it fills 9 % of a 0.15 m cell's face, under
+    the 0.1 threshold (the thesis' own D-F pattern), once the sampling is fine
+    enough that its samples say so (1 mrad: 4.3 columns in 49); the item rule
+    caps the cell by the cable's own samples and finds it. Both are reported,
+    ``objects`` follows the setting."""
+    fine = (0.001, 0.001)
+    oracle = visible_surface(truth.rig.items, ORIGIN, angular_resolution=fine).cloud()
+    item = run(oracle, res=fine)
+    thesis = run(oracle, res=fine, occupancy="thesis")
+    by = item.objects_by_occupancy
+    assert by["item"]["F"]["tpr"] == 1.0 and by["thesis"]["F"]["tpr"] < 0.5
+    assert by["thesis"]["A"]["tpr"] > 0.9          # a big item fills its cells either way
+    assert item.objects == by["item"] and thesis.objects == by["thesis"]
+    assert thesis.objects_by_occupancy == by and thesis.occupancy == "thesis"
+    # an empty cloud finds nothing under either rule
+    empty = run(PointCloud(np.zeros((0, 3)), ORIGIN), res=fine).objects_by_occupancy
+    assert all(row["tpr"] == 0.0 for rule in empty.values() for row in rule.values())

@@ -81,10 +81,14 @@ def result_rows(results: dict, thumbs: dict[str, bytes]) -> list[dict]:
                   "capture_ms": t.get("capture"), "detect_ms": t.get("detect"),
                   "evaluate_ms": t.get("evaluate")}
         objects = s["objects"] or {None: {}}
+        thesis = s.get("objects_by_occupancy", {}).get("thesis", {})
         for item, o in objects.items():
-            rows.append({**sensor, "item": item,
+            t = thesis.get(item, {})
+            rows.append({**sensor, "item": item, "occupancy": s.get("occupancy"),
                          **{k: o.get(k) for k in ("tp", "fn", "fp", "tn", "tpr", "fpr",
-                                                  "matched_points")}})
+                                                  "matched_points")},
+                         **{f"thesis_{k}": t.get(k) for k in ("tp", "fn", "fp", "tn", "tpr",
+                                                              "fpr")}})
     return rows
 
 

@@ -14,8 +14,9 @@ Rows (one per job × sensor × rig item; an empty scene one per sensor with
 ``kind``, ``item``, ``tp``, ``fn``, ``fp``, ``tn``, ``tpr``, ``fpr``,
 ``matched_points``, ``points``, ``decision``, ``nearest_obstacle_m``,
 ``reason``, ``thumbnail``, ``capture_ms``, ``detect_ms``, ``evaluate_ms``,
-``job_s``, ``error``, ``traceback``, then one column per sampled or swept
-key, named by its dotted key (``rig.distance_m``).
+``job_s``, ``error``, ``traceback``, ``occupancy`` (the rule ``tp`` … ``fpr``
+follow), ``thesis_tp`` … ``thesis_fpr`` (the thesis' occupancy rule), then
+one column per sampled or swept key, named by its dotted key (``rig.distance_m``).
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ COLUMNS = pa.schema([
     ("nearest_obstacle_m", pa.float64()), ("reason", pa.string()), ("thumbnail", pa.string()),
     ("capture_ms", pa.float64()), ("detect_ms", pa.float64()), ("evaluate_ms", pa.float64()),
     ("job_s", pa.float64()), ("error", pa.string()), ("traceback", pa.string()),
+    ("occupancy", pa.string()), ("thesis_tp", pa.int64()), ("thesis_fn", pa.int64()),
+    ("thesis_fp", pa.int64()), ("thesis_tn", pa.int64()), ("thesis_tpr", pa.float64()),
+    ("thesis_fpr", pa.float64()),
 ])
 
 

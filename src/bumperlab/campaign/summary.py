@@ -89,6 +89,23 @@ def _decision_counts(by_job: dict, empty: set) -> dict:
             "rig_scenes": _counts([by_job[j] for j in ids if j not in empty])}
 
 
+def _thesis_rule(g: list[dict]) -> dict:
+    """The same row's rates under the thesis' occupancy rule."""
+    from bumperlab.evaluation.intervals import pooled_interval
+
+    g = [x for x in g if x.get("thesis_tp") is not None]
+    if not g:
+        return {}
+    tprs = [x["thesis_tpr"] for x in g if x["thesis_tpr"] is not None]
+    fprs = [x["thesis_fpr"] for x in g if x["thesis_fpr"] is not None]
+    return {"thesis_tpr_mean": _r(np.mean(tprs)) if tprs else None,
+            "thesis_tpr_ci": _ci(pooled_interval([x["thesis_tp"] for x in g],
+                                                 [x["thesis_tp"] + x["thesis_fn"] for x in g])),
+            "thesis_fpr_mean": _r(np.mean(fprs)) if fprs else None,
+            "thesis_fpr_ci": _ci(pooled_interval([x["thesis_fp"] for x in g],
+                                                 [x["thesis_fp"] + x["thesis_tn"] for x in g]))}
+
+
 def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
                        bins: dict | None = None) -> dict:
     """CONTRACT 1.1's campaign ``summary.json`` from the store's rows alone.
@@ -112,7 +129,9 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
         mean and σ over jobs (population), ``tpr_ci`` / ``fpr_ci`` (95 %
         Wilson at the jobs' effective number of trials,
         :func:`bumperlab.evaluation.intervals.pooled_interval`), ``n_jobs``,
-        ``share_tpr_below_0_5``, ``worst_jobs``; ``decisions`` per sensor and
+        ``share_tpr_below_0_5``, ``worst_jobs``, and ``thesis_tpr_mean``,
+        ``thesis_tpr_ci``, ``thesis_fpr_mean``, ``thesis_fpr_ci`` under the
+        thesis' occupancy rule; ``decisions`` per sensor and
         ``fused_decisions`` (counts, ``stop_rate_ci``, ``not_clear_rate_ci``,
         Wilson over jobs; also apart for ``empty_scenes``, where a STOP is
         false, and ``rig_scenes``); ``jobs_done``, ``jobs_failed``, ``failed_jobs``.
@@ -160,6 +179,7 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
             "fpr_ci": _ci(pooled_interval([x["fp"] for x in g], [x["fp"] + x["tn"] for x in g])),
             "share_tpr_below_0_5": _r(np.mean([t < 0.5 for t in tprs])) if tprs else None,
             "worst_jobs": [x["job_id"] for x in worst[:N_WORST]],
+            **_thesis_rule(g),
         })
     done = sorted({r["job_id"] for r in rows})
     return {

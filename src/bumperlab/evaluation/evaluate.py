@@ -14,7 +14,8 @@ Steps (SPEC §7, thesis 3.2.2):
    (:mod:`~bumperlab.evaluation.testpoints`).
 4. Match the sensor's points to the items within ``match_radius_m``
    (:mod:`~bumperlab.evaluation.matching`).
-5. Classify the test points: a negative by the sensor's whole model at the
+5. Classify the test points (``evaluation.occupancy: item``, the default):
+   a negative by the sensor's whole model at the
    point, against the same maximum as its item's positives (Fp / Tn,
    :func:`_judge_negatives`); an item's positives by the model of the sensor's points
    matched to that item, capped by that item's own ground-truth samples, over
@@ -23,7 +24,9 @@ Steps (SPEC §7, thesis 3.2.2):
    and FPR per item (:mod:`~bumperlab.evaluation.rates`). Judging positives
    item by item keeps a cell the cable shares with the frame's top bar from
    counting for the cable because the sensor saw the bar: a sensor that sees
-   everything but the cable gets TPR 0 for it.
+   everything but the cable gets TPR 0 for it. The thesis' rule
+   (``occupancy: thesis``, always computed too) judges every test point by
+   the whole cloud's grid, each cell held to its face-on count.
 
 An item is in view when the ray cast sees any of it; ``objects`` holds every
 evaluated item in view and omits the others (hidden behind another item, or
@@ -132,6 +135,10 @@ class SensorEvaluation:
         1-σ displacement of the farthest visible ground-truth point from the
         propagated pose covariance, metres.
     cell_m : float
+    occupancy : str
+        The rule ``objects`` follows (``"item"`` or ``"thesis"``).
+    objects_by_occupancy : dict
+        Rule → ``objects`` rows under that rule (both rules).
     """
 
     objects: dict
@@ -149,6 +156,8 @@ class SensorEvaluation:
     negative_occupied: np.ndarray = field(default=None, repr=False)
     truth_sigma_m: float = 0.0
     cell_m: float = 0.15
+    occupancy: str = "item"
+    objects_by_occupancy: dict = field(default_factory=dict, repr=False)
 
     @property
     def uncertainty_absorbed(self) -> bool:
@@ -311,15 +320,27 @@ def evaluate_sensor(cloud: PointCloud, truth, *, angular_resolution: tuple[float
                                angular_resolution=angular_resolution, settings=settings)
     neg_occ = _judge_negatives(model, surf, tps, angular_resolution=angular_resolution,
                                settings=settings)
-    rows = confusion(tps.names, tps.positive_item, pos_occ, tps.negative_item, neg_occ)
+    # the thesis' rule: every cell held to its face-on count, the whole cloud's model
+    thesis = build_model(cloud, angular_resolution=angular_resolution, settings=settings)
+    by_rule = {
+        "item": (pos_occ, neg_occ),
+        "thesis": (thesis.occupied_near(tps.positives, tps.positive_tolerance),
+                   thesis.occupied(tps.negatives)),
+    }
+    pos_occ, neg_occ = by_rule[settings.occupancy]
+    rows = {rule: confusion(tps.names, tps.positive_item, p, tps.negative_item, n)
+            for rule, (p, n) in by_rule.items()}
     matched = match.matched_points()
     n_pos, n_neg = tps.n_positive(), tps.n_negative()
 
     in_view = [k for k in range(len(tps.names)) if tps.n_visible[k] > 0]
     objects, n_visible, n_positive, n_negative = {}, {}, {}, {}
+    by_occupancy: dict = {rule: {} for rule in rows}
     for k in in_view:       # loop over evaluated items
         name = tps.names[k]
-        objects[name] = {**rows[name], "matched_points": matched.get(name, 0)}
+        for rule in rows:
+            by_occupancy[rule][name] = {**rows[rule][name], "matched_points": matched.get(name, 0)}
+        objects[name] = by_occupancy[settings.occupancy][name]
         n_visible[name] = int(tps.n_visible[k])
         n_positive[name] = int(n_pos[k])
         n_negative[name] = int(n_neg[k])
@@ -328,4 +349,5 @@ def evaluate_sensor(cloud: PointCloud, truth, *, angular_resolution: tuple[float
         n_positive=n_positive, n_negative=n_negative, n_false_points=match.n_false,
         point_matched=match.flags, point_item=match.item, item_names=match.names,
         test_points=tps, positive_occupied=pos_occ, negative_occupied=neg_occ,
-        truth_sigma_m=_truth_sigma_m(truth, tps.surface.points), cell_m=settings.cell_m)
+        truth_sigma_m=_truth_sigma_m(truth, tps.surface.points), cell_m=settings.cell_m,
+        occupancy=settings.occupancy, objects_by_occupancy=by_occupancy)

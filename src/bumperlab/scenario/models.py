@@ -82,9 +82,15 @@ class Evaluation(_Strict):
         Share of a cell's maximum count that makes it occupied, in (0, 1].
     match_radius_m : float
         Sensor points farther than this from every rig item are false, metres.
+    occupancy : {"item", "thesis"}
+        Which rule ``objects`` follows: ``item`` (a cell's maximum count capped
+        by the item's own samples, an item judged by its own points) or
+        ``thesis`` (the face-on count from the angular resolution for every
+        cell, the whole cloud). Both are computed and reported.
     """
 
     model: Literal["grid", "ndt"] = "grid"
+    occupancy: Literal["item", "thesis"] = "item"
     cell_m: Annotated[float, Field(gt=0.01, le=2)] = 0.15
     occupied_fraction: Annotated[float, Field(gt=0, le=1)] = 0.1
     match_radius_m: Annotated[float, Field(gt=0, le=2)] = 0.25
