@@ -91,19 +91,23 @@ def _decision_counts(by_job: dict, empty: set) -> dict:
 
 def _thesis_rule(g: list[dict]) -> dict:
     """The same row's rates under the thesis' occupancy rule."""
-    from bumperlab.evaluation.intervals import pooled_interval
-
     g = [x for x in g if x.get("thesis_tp") is not None]
     if not g:
         return {}
     tprs = [x["thesis_tpr"] for x in g if x["thesis_tpr"] is not None]
     fprs = [x["thesis_fpr"] for x in g if x["thesis_fpr"] is not None]
     return {"thesis_tpr_mean": _r(np.mean(tprs)) if tprs else None,
-            "thesis_tpr_ci": _ci(pooled_interval([x["thesis_tp"] for x in g],
-                                                 [x["thesis_tp"] + x["thesis_fn"] for x in g])),
+            "thesis_tpr_ci": _ci(_interval(g, "thesis_tpr", "thesis_tp", "thesis_fn")),
             "thesis_fpr_mean": _r(np.mean(fprs)) if fprs else None,
-            "thesis_fpr_ci": _ci(pooled_interval([x["thesis_fp"] for x in g],
-                                                 [x["thesis_fp"] + x["thesis_tn"] for x in g]))}
+            "thesis_fpr_ci": _ci(_interval(g, "thesis_fpr", "thesis_fp", "thesis_tn"))}
+
+
+def _interval(g: list[dict], rate: str, hit: str, miss: str):
+    """The interval of the mean of the jobs' ``rate`` (jobs where it is defined)."""
+    from bumperlab.evaluation.intervals import mean_rate_interval
+
+    jobs = [x for x in g if x[rate] is not None]
+    return mean_rate_interval([x[rate] for x in jobs], [x[hit] + x[miss] for x in jobs])
 
 
 def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
@@ -127,8 +131,8 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
     dict
         ``rows`` per sensor × bin × item: pooled ``tp``, ``fn``, ``fp``, ``tn``,
         mean and σ over jobs (population), ``tpr_ci`` / ``fpr_ci`` (95 %
-        Wilson at the jobs' effective number of trials,
-        :func:`bumperlab.evaluation.intervals.pooled_interval`), ``n_jobs``,
+        Wilson interval of that mean at the jobs' effective number of trials,
+        :func:`bumperlab.evaluation.intervals.mean_rate_interval`), ``n_jobs``,
         ``share_tpr_below_0_5``, ``worst_jobs``, and ``thesis_tpr_mean``,
         ``thesis_tpr_ci``, ``thesis_fpr_mean``, ``thesis_fpr_ci`` under the
         thesis' occupancy rule; ``decisions`` per sensor and
@@ -137,8 +141,6 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
         false, and ``rig_scenes``); ``jobs_done``, ``jobs_failed``, ``failed_jobs``.
         Only stored numbers enter: no timing, so equal stores give equal bytes.
     """
-    from bumperlab.evaluation.intervals import pooled_interval
-
     (bin_key, edges), = (bins or {None: []}).items()
     failed = {r["job_id"]: r["error"] for r in rows if r.get("error")}
     ok = [r for r in rows if not r.get("error")]
@@ -175,8 +177,8 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
             "fpr_mean": _r(np.mean(fprs)) if fprs else None,
             "fpr_std": _r(np.std(fprs)) if fprs else None,
             "n_scenes": len(g), "n_jobs": len(g), **sums,
-            "tpr_ci": _ci(pooled_interval([x["tp"] for x in g], [x["tp"] + x["fn"] for x in g])),
-            "fpr_ci": _ci(pooled_interval([x["fp"] for x in g], [x["fp"] + x["tn"] for x in g])),
+            "tpr_ci": _ci(_interval(g, "tpr", "tp", "fn")),
+            "fpr_ci": _ci(_interval(g, "fpr", "fp", "tn")),
             "share_tpr_below_0_5": _r(np.mean([t < 0.5 for t in tprs])) if tprs else None,
             "worst_jobs": [x["job_id"] for x in worst[:N_WORST]],
             **_thesis_rule(g),
@@ -184,7 +186,7 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
     done = sorted({r["job_id"] for r in rows})
     return {
         "schema": SUMMARY_SCHEMA, "campaign": campaign, "bin_key": bin_key,
-        "interval": "95 % Wilson; rates pooled over jobs at their effective number of trials",
+        "interval": "95 % Wilson interval of the mean over jobs, at their effective number of trials",
         "jobs_total": jobs_total, "jobs_done": len(done), "jobs_failed": len(failed),
         "failed_jobs": [{"job_id": j, "error": failed[j]} for j in sorted(failed)],
         "decisions": {name: {"kind": kind, **_decision_counts(d, empty)}

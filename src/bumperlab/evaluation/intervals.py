@@ -1,12 +1,12 @@
 """Confidence intervals of rates pooled over jobs (campaign summaries).
 
-A campaign pools test points over many jobs, but the points of one job are
-not independent draws: one dim basement misses most of its points together.
-The interval is Wilson's score interval with the effective number of trials
-of a ratio estimate over clusters (jobs), ``n_eff = p (1 − p) / var(p)``,
-var(p) from the spread of the jobs around the pooled rate. Where the jobs
-agree it is as narrow as Wilson on the pooled counts; where they scatter it
-is as wide as their scatter says (``docs/decisions/007-campaign-intervals.md``).
+A campaign's row reports the mean of its jobs' rates, but the test points of
+one job are not independent draws: one dim basement misses most of its
+points together. The interval is Wilson's score interval around the mean at
+the effective number of trials the jobs' spread allows,
+``n_eff = m (1 − m) / (s² / n)``. Where the jobs agree it narrows towards
+Wilson on the pooled test points; where they scatter it is as wide as their
+scatter says (``docs/decisions/007-campaign-intervals.md``).
 """
 
 from __future__ import annotations
@@ -52,70 +52,72 @@ def wilson_interval(successes: float, trials: float, z: float = Z_95) -> tuple[f
     z2 = z * z
     centre = (p + z2 / (2 * trials)) / (1 + z2 / trials)
     half = z * np.sqrt(p * (1 - p) / trials + z2 / (4 * trials * trials)) / (1 + z2 / trials)
-    return max(0.0, float(centre - half)), min(1.0, float(centre + half))
+    # at 0 or all successes the bound is exactly 0 or 1 (rounding would move it)
+    lo = 0.0 if successes == 0 else max(0.0, float(centre - half))
+    hi = 1.0 if successes == trials else min(1.0, float(centre + half))
+    return lo, hi
 
 
-def effective_trials(successes: Sequence[float], trials: Sequence[float]) -> float:
-    """Effective number of independent trials of a rate pooled over clusters.
+def effective_trials(rates: Sequence[float], trials: Sequence[float]) -> float:
+    """Effective number of independent trials behind a mean of per-job rates.
 
     Parameters
     ----------
-    successes, trials : sequence of float
-        Per cluster (job): its successes and its trials.
+    rates : sequence of float
+        Each job's rate, in [0, 1].
+    trials : sequence of float
+        Each job's trials (test points), >= 1.
 
     Returns
     -------
     float
-        ``p (1 − p) / var(p)`` with p the pooled rate and var(p) the
-        linearised variance of the ratio over clusters, at most the pooled
-        trials; the pooled trials where p is 0 or 1 or one cluster holds
-        every trial (no spread to measure: the binomial bound).
+        ``m (1 − m) / (s² / n)``, m the mean rate, s² the jobs' sample
+        variance, n the jobs; at most the pooled trials, and the pooled trials
+        where there is no spread to measure (one job, equal rates, m 0 or 1:
+        then only the binomial noise of the test points is left).
     """
-    k = np.asarray(successes, float)
+    r = np.asarray(rates, float)
     n = np.asarray(trials, float)
-    if k.shape != n.shape or np.any(n < 0) or np.any(k < 0) or np.any(k > n):
-        raise InputError("effective_trials: need per-cluster 0 <= successes <= trials")
-    keep = n > 0
-    k, n = k[keep], n[keep]
+    if r.shape != n.shape or np.any((r < 0) | (r > 1)) or np.any(n < 1):
+        raise InputError("effective_trials: need one rate in [0, 1] and >= 1 trial per job")
     total = float(n.sum())
-    if len(n) < 2 or total == 0:
+    if len(r) < 2:
         return total
-    p = float(k.sum()) / total
-    if p in (0.0, 1.0):
+    m = float(r.mean())
+    var = float(r.var(ddof=1)) / len(r)
+    if var <= 0 or m in (0.0, 1.0):
         return total
-    m = len(n)
-    var = m / (m - 1) * float(np.sum((k - p * n) ** 2)) / total ** 2
-    if var <= 0:
-        return total
-    return float(min(total, p * (1 - p) / var))
+    return float(min(total, m * (1 - m) / var))
 
 
-def pooled_interval(successes: Sequence[float], trials: Sequence[float],
-                    z: float = Z_95) -> tuple[float, float] | None:
-    """95 % Wilson interval of a rate pooled over jobs, with the jobs' spread.
+def mean_rate_interval(rates: Sequence[float], trials: Sequence[float],
+                       z: float = Z_95) -> tuple[float, float] | None:
+    """95 % Wilson interval of the mean of per-job rates.
 
     Parameters
     ----------
-    successes, trials : sequence of float
-        Per job.
+    rates, trials : sequence of float
+        Per job (see :func:`effective_trials`).
     z : float
         Normal quantile.
 
     Returns
     -------
     (lo, hi) or None
-        :func:`wilson_interval` of the pooled rate at
-        :func:`effective_trials`; None with no trial.
+        :func:`wilson_interval` of the mean rate at :func:`effective_trials`;
+        None with no job.
 
     Examples
     --------
-    >>> lo, hi = pooled_interval([10, 90], [100, 100])   # two jobs that disagree
+    >>> lo, hi = mean_rate_interval([0.1, 0.9], [100, 100])   # two jobs that disagree
     >>> round(lo, 2), round(hi, 2)
     (0.08, 0.92)
+    >>> lo, hi = mean_rate_interval([0.9] * 4 + [0.8] * 4, [100] * 8)   # eight that agree
+    >>> round(lo, 2), round(hi, 2)
+    (0.81, 0.88)
     """
-    n_eff = effective_trials(successes, trials)
-    total = float(np.sum(trials))
-    if total == 0:
+    if not len(rates):
         return None
-    p = float(np.sum(successes)) / total
-    return wilson_interval(p * n_eff, n_eff, z)
+    n_eff = effective_trials(rates, trials)
+    m = float(np.mean(rates))
+    return wilson_interval(m * n_eff, n_eff, z)
