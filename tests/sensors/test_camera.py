@@ -272,3 +272,46 @@ def test_sensor_image_is_the_chain_of_its_steps():
     assert noisy.std() > 0
     with pytest.raises(ValueError, match="rng"):
         sensor_image(flat, rng=None)
+
+
+def test_gain_amplifies_the_noise_as_the_signal():
+    """σ² = a·g·y + b·g²: the same output level reached by gain 4 is twice as noisy
+    in its read-noise part and √4 in its shot part."""
+    from bumperlab.sensors.exposure import split_exposure
+
+    y = np.full((200, 200), 50.0)
+    plain = add_sensor_noise(y, noise_a=0.4, noise_b=1.0, rng=np.random.default_rng(1))
+    gained = add_sensor_noise(y, noise_a=0.4, noise_b=1.0, rng=np.random.default_rng(1), gain=4.0)
+    assert np.std(plain) == pytest.approx(np.sqrt(0.4 * 50 + 1), rel=0.02)
+    assert np.std(gained) == pytest.approx(np.sqrt(0.4 * 4 * 50 + 16), rel=0.02)
+    assert split_exposure(2.0) == (2.0, 1.0)
+    assert split_exposure(8.0) == (4.0, 2.0)
+    assert split_exposure(1e4, max_gain=8.0) == (4.0, 8.0)       # the limit darkens
+    with pytest.raises(ValueError):
+        split_exposure(0.0)
+    with pytest.raises(ValueError):
+        add_sensor_noise(y, rng=np.random.default_rng(1), gain=0.5)
+
+
+def test_a_dim_scene_brightened_by_auto_exposure_is_noisier():
+    """The trinocular's one exposure: in a dim scene auto exposure reaches its
+    shutter limit and adds gain; the three images share it."""
+    from bumperlab.rig.catalogue import build_rig
+    from bumperlab.scenario import Environment, TrinocularConfig
+    from bumperlab.sensors.trinocular import TrinocularCamera
+    from bumperlab.world import build_scene
+
+    rig = build_rig("paper4", distance_m=4.0)
+    cfg = dict(kind="trinocular", resolution=(160, 120), focal_px=125.0, rays_per_pixel=1,
+               auto_exposure=True)
+    bright = build_scene(Environment(preset="workshop", illumination=1.0), rig)
+    dim = build_scene(Environment(preset="basement", illumination=0.3), rig)
+    cam = TrinocularCamera(name="t", config=TrinocularConfig(**cfg))
+    a = cam.capture(bright, np.random.default_rng(0))
+    b = cam.capture(dim, np.random.default_rng(0))
+    assert a.gain == 1.0 and b.shutter == 4.0 and b.gain > 1.0
+    capped = TrinocularCamera(name="t", config=TrinocularConfig(**cfg, max_gain=1.0))
+    c = capped.capture(dim, np.random.default_rng(0))
+    assert c.gain == 1.0
+    # capped at no gain, the dim image stays darker
+    assert np.median(c.images["left"].image) < np.median(b.images["left"].image)

@@ -140,6 +140,7 @@ class _StereoOptions(_Strict):
     noise_a: _upto(1000, zero=True) = 0.4    # Poisson part of σ² = a·y + b (y in DN)
     noise_b: _upto(1e6, zero=True) = 1.0     # read-noise variance, DN²
     vignetting: bool = True
+    max_gain: Annotated[float, Field(ge=1, le=1000)] = 16.0   # analogue gain limit (24 dB)
     num_disparities: Annotated[int, Field(ge=16, le=512)] | None = None
     block_size: Annotated[int, Field(ge=1, le=31), AfterValidator(_odd)] | None = None
     uniqueness_ratio: _upto(100, zero=True) | None = None
@@ -175,9 +176,11 @@ class TrinocularConfig(_StereoOptions, _SensorBase):
         ``vertical_baseline_m`` (None = ``baseline_m``) metres.
     rays_per_pixel : int
         A square number, 1–64.
-    exposure, gamma, noise_a, noise_b, vignetting, auto_exposure
-        The image chain (:mod:`bumperlab.sensors.camera`): noise σ² = a·y + b,
-        y in DN, b in DN².
+    exposure, gamma, noise_a, noise_b, vignetting, auto_exposure, max_gain
+        The image chain (:mod:`bumperlab.sensors.camera`): noise σ² = a·g·y + b·g²,
+        y in DN, b in DN², g the analogue gain: what the exposure needs beyond
+        4x the nominal integration time, up to ``max_gain``
+        (:mod:`bumperlab.sensors.exposure`).
     num_disparities, block_size, uniqueness_ratio : optional
         Matcher overrides: disparities searched, window side (pixels, odd),
         least (C2 − C1)/C1 cost margin; None = the method's own.

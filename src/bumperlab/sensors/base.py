@@ -47,12 +47,17 @@ class StereoCapture:
     baseline_lu_m : float or None
         Left→Up baseline, metres (Up is above Left); None for a pair.
     timestamp_s : float
+    shutter, gain : float
+        The rig's one exposure: integration time relative to the nominal,
+        and analogue gain (:mod:`bumperlab.sensors.exposure`).
     """
 
     images: dict
     baseline_lr_m: float
     baseline_lu_m: float | None = None
     timestamp_s: float = 0.0
+    shutter: float = 1.0
+    gain: float = 1.0
 
 
 @dataclass(frozen=True)

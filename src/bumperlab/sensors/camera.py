@@ -239,8 +239,8 @@ def radiance_to_dn(radiance: np.ndarray, *, exposure: float = 1.0,
 
 
 def add_sensor_noise(dn: np.ndarray, *, noise_a: float = 0.4, noise_b: float = 1.0,
-                     rng: np.random.Generator) -> np.ndarray:
-    """Poisson–Gaussian sensor noise, σ² = a·y + b.
+                     rng: np.random.Generator, gain: float = 1.0) -> np.ndarray:
+    """Poisson–Gaussian sensor noise, σ² = a·g·y + b·g² (g the analogue gain).
 
     Parameters
     ----------
@@ -252,16 +252,19 @@ def add_sensor_noise(dn: np.ndarray, *, noise_a: float = 0.4, noise_b: float = 1
         Signal-independent (read-noise) variance, DN².
     rng : numpy.random.Generator
         Draws one standard normal per pixel, in raster order.
+    gain : float
+        Analogue gain behind ``dn`` (:mod:`bumperlab.sensors.exposure`), >= 1.
 
     Returns
     -------
     noisy : (h, w) float64
-        ``y + sqrt(a·max(y, 0) + b)·n`` with n ~ N(0, 1); not clipped.
+        ``y + sqrt(a·g·max(y, 0) + b·g²)·n`` with n ~ N(0, 1); not clipped.
     """
     dn = _check_image(dn, "dn")
-    if noise_a < 0 or noise_b < 0:
-        raise ValueError(f"noise_a and noise_b must be >= 0, got {noise_a}, {noise_b}")
-    sigma = np.sqrt(noise_a * np.maximum(dn, 0.0) + noise_b)
+    if noise_a < 0 or noise_b < 0 or not gain >= 1:
+        raise ValueError(f"noise_a and noise_b must be >= 0 and gain >= 1, got "
+                         f"{noise_a}, {noise_b}, {gain}")
+    sigma = np.sqrt(noise_a * gain * np.maximum(dn, 0.0) + noise_b * gain * gain)
     return dn + sigma * rng.standard_normal(dn.shape)
 
 
@@ -306,7 +309,8 @@ def render_image(scene, camera: PinholeCamera, T_world_camera: np.ndarray, *,
     rays_per_pixel : int
         Square number of jittered, stratified rays averaged per pixel.
     exposure : float
-        Relative exposure (see :func:`radiance_to_dn`).
+        Relative exposure (see :func:`radiance_to_dn`); beyond the shutter's
+        limit it is gain (:func:`~bumperlab.sensors.exposure.split_exposure`).
     gamma : float
         Encoding gamma (see :func:`encode_8bit`).
     noise_a, noise_b : float
@@ -343,14 +347,17 @@ def render_image(scene, camera: PinholeCamera, T_world_camera: np.ndarray, *,
     vig = cos4_vignetting(camera) if vignetting else None
     if auto_exposure:
         exposure = auto_exposure_value(radiance, vignetting=vig)
-    return sensor_image(radiance, exposure=exposure, vignetting=vig, gamma=gamma,
-                        noise_a=noise_a, noise_b=noise_b, rng=rng)
+    from bumperlab.sensors.exposure import split_exposure
+
+    shutter, gain = split_exposure(exposure)
+    return sensor_image(radiance, exposure=shutter * gain, vignetting=vig, gamma=gamma,
+                        noise_a=noise_a, noise_b=noise_b, rng=rng, gain=gain)
 
 
 def sensor_image(radiance: np.ndarray, *, exposure: float = 1.0,
                  vignetting: np.ndarray | None = None, gamma: float = 2.2,
                  noise_a: float = 0.4, noise_b: float = 1.0,
-                 rng: np.random.Generator | None) -> np.ndarray:
+                 rng: np.random.Generator | None, gain: float = 1.0) -> np.ndarray:
     """Steps 3–6 of the chain: lens falloff, exposure, noise, 8-bit encoding.
 
     Parameters
@@ -364,6 +371,9 @@ def sensor_image(radiance: np.ndarray, *, exposure: float = 1.0,
     noise_a, noise_b : float
     rng : numpy.random.Generator or None
         None only when both noise terms are 0.
+    gain : float
+        The part of ``exposure`` that is analogue gain (it amplifies the
+        noise too, :func:`add_sensor_noise`); 1 for none.
 
     Returns
     -------
@@ -373,5 +383,5 @@ def sensor_image(radiance: np.ndarray, *, exposure: float = 1.0,
     if noise_a > 0 or noise_b > 0:
         if rng is None:
             raise ValueError("sensor noise needs an rng")
-        y = add_sensor_noise(y, noise_a=noise_a, noise_b=noise_b, rng=rng)
+        y = add_sensor_noise(y, noise_a=noise_a, noise_b=noise_b, rng=rng, gain=gain)
     return encode_8bit(y, gamma=gamma)

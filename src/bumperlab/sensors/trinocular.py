@@ -47,6 +47,7 @@ import numpy as np
 
 from bumperlab.geometry import PinholeCamera, make_pose, rot_x, rot_y, rot_z, sensor_mount_pose
 from bumperlab.sensors.base import CameraImage, Sensor, StereoCapture, mount_settings
+from bumperlab.sensors.exposure import split_exposure
 from bumperlab.sensors.camera import (auto_exposure_value, cos4_vignetting, render_radiance,
                                       sensor_image)
 
@@ -292,7 +293,10 @@ class StereoCamera(Sensor):
             ``images`` holds a :class:`CameraImage` per camera name, rendered
             from :attr:`true_poses`, carrying the calibrated pose. With
             ``auto_exposure`` the exposure is set from the Left image and
-            shared by all cameras (master–slave, as synchronised cameras do).
+            shared by all cameras (master–slave, as synchronised cameras do);
+            shutter first, then gain up to ``max_gain``
+            (:func:`~bumperlab.sensors.exposure.split_exposure`), the gain
+            amplifying the noise; the capture keeps both.
         """
         cfg = self.config
         # rendered from the true poses; the capture carries the calibrated ones
@@ -304,15 +308,18 @@ class StereoCamera(Sensor):
         exposure = cfg.exposure
         if cfg.auto_exposure:
             exposure = auto_exposure_value(radiance["left"], vignetting=vig)
+        # one shutter and gain for the rig (synchronised cameras, matched pairs)
+        shutter, gain = split_exposure(exposure, max_gain=cfg.max_gain)
         images = {}
         for name, T in self._poses.items():
-            img = sensor_image(radiance[name], exposure=exposure, vignetting=vig, gamma=cfg.gamma,
-                               noise_a=cfg.noise_a, noise_b=cfg.noise_b, rng=rng)
+            img = sensor_image(radiance[name], exposure=shutter * gain, vignetting=vig,
+                               gamma=cfg.gamma, noise_a=cfg.noise_a, noise_b=cfg.noise_b,
+                               rng=rng, gain=gain)
             images[name] = CameraImage(image=img, camera=self._camera, T_vehicle_camera=T.copy())
         if timings is not None:
             timings["sensor"] = timings.get("sensor", 0.0) + 1e3 * (perf_counter() - t0)
         return StereoCapture(images=images, baseline_lr_m=self.baseline_lr_m,
-                             baseline_lu_m=self.baseline_lu_m)
+                             baseline_lu_m=self.baseline_lu_m, shutter=shutter, gain=gain)
 
     def calibration(self) -> dict:
         """Intrinsics, poses and baselines as plain data (calibration.yaml).
