@@ -26,11 +26,15 @@ def tables(summary: dict, sensor: str | None = None, rule: str = "item") -> str:
     rows = [r for r in summary["rows"] if sensor is None or r["sensor"] == sensor]
     bins = sorted({tuple(r["bin"]) for r in rows if r["bin"] is not None})
     items = sorted({r["object"] for r in rows})
-    sensors = list(dict.fromkeys(r["sensor"] for r in rows))
+    def label(r):
+        sweep = ", ".join(f"{k}={v}" for k, v in r.get("sweep", {}).items())
+        return r["sensor"] + (f" ({sweep})" if sweep else "")
+
+    sensors = list(dict.fromkeys(label(r) for r in rows))
     out = []
     for s in sensors:
         mine = {(r["object"], None if r["bin"] is None else tuple(r["bin"])): r
-                for r in rows if r["sensor"] == s}
+                for r in rows if label(r) == s}
         head = [f"{lo:g}–{hi:g} m" for lo, hi in bins]
         out.append(f"**{s}**, TPR (mean [95 % interval] (share of jobs < 0.5)), "
                    f"occupancy rule `{rule}`\n")

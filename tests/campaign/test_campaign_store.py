@@ -143,3 +143,17 @@ def test_result_rows_one_per_sensor_and_item():
     assert [(r["sensor"], r["item"], r["thumbnail"]) for r in rows] == \
         [("t", "A", "0.jpg"), ("l", None, None)]
     assert rows[0]["capture_ms"] == 1.0 and rows[0]["nearest_obstacle_m"] == 3.9
+
+
+def test_sweep_values_get_rows_and_decisions_of_their_own():
+    rows = []
+    for i, (method, tp) in enumerate([("a", 9), ("b", 1), ("a", 8), ("b", 2)]):
+        rows += [{**r, "job_id": f"{i // 2:04d}-{i % 2}", "m": method}
+                 for r in _rows({"A": (tp, 10 - tp, 0, 10)}, decision="stop" if tp > 5 else "clear")]
+    s = summarise_campaign(rows, campaign="c", jobs_total=4, sweep_keys=("m",))
+    by = {r["sweep"]["m"]: r for r in s["rows"]}
+    assert by["a"]["tpr_mean"] == 0.85 and by["b"]["tpr_mean"] == 0.15
+    assert [r["sweep"] for r in s["rows"]] == [{"m": "a"}, {"m": "b"}]
+    split = {d["sweep"]["m"]: d for d in s["decisions"]["trino"]["by_sweep"]}
+    assert (split["a"]["stop"], split["b"]["clear"]) == (2, 2)
+    assert s["decisions"]["trino"]["stop"] == 2 and s["sweep_keys"] == ["m"]

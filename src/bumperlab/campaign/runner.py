@@ -194,8 +194,9 @@ def summarize(out_dir: str | Path, *, console=None) -> dict:
         raise InputError(f"{out}: not a campaign's store (no {CAMPAIGN_COPY})")
     campaign, jobs = load_campaign(out / CAMPAIGN_COPY)
     rows = read_rows(out, jobs)
+    swept = tuple(k for k in sorted(campaign.sweep) if len(campaign.sweep[k]) > 1)
     summary = summarise_campaign(rows, campaign=campaign.name, jobs_total=len(jobs),
-                                 bins=campaign.bins)
+                                 bins=campaign.bins, sweep_keys=swept)
     write_text_atomic(out / "summary.json", json_dumps(summary))
     try:
         from bumperlab.report.campaign import write_campaign_report

@@ -89,6 +89,16 @@ def _decision_counts(by_job: dict, empty: set) -> dict:
             "rig_scenes": _counts([by_job[j] for j in ids if j not in empty])}
 
 
+def _by_sweep(by_combo: dict, empty: set, sweep_keys: tuple, **extra) -> dict:
+    """Decision counts over every job, and per sweep combination when there are several."""
+    every = {j: d for c in by_combo.values() for j, d in c.items()}
+    out = {**extra, **_decision_counts(every, empty)}
+    if sweep_keys:
+        out["by_sweep"] = [{"sweep": dict(zip(sweep_keys, combo)),
+                            **_decision_counts(jobs, empty)} for combo, jobs in by_combo.items()]
+    return out
+
+
 def _thesis_rule(g: list[dict]) -> dict:
     """The same row's rates under the thesis' occupancy rule."""
     g = [x for x in g if x.get("thesis_tp") is not None]
@@ -111,7 +121,7 @@ def _interval(g: list[dict], rate: str, hit: str, miss: str):
 
 
 def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
-                       bins: dict | None = None) -> dict:
+                       bins: dict | None = None, sweep_keys: tuple = ()) -> dict:
     """CONTRACT 1.1's campaign ``summary.json`` from the store's rows alone.
 
     Parameters
@@ -125,6 +135,9 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
     bins : dict, optional
         ``{dotted key: edges}`` (one key): rows are grouped per bin of that
         parameter (``bin`` null for a job outside the edges, or without bins).
+    sweep_keys : tuple of str
+        Swept keys (of more than one value): rows and decisions are apart per
+        combination of their values (a row's ``sweep``, ``{}`` without).
 
     Returns
     -------
@@ -138,7 +151,7 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
         thesis' occupancy rule; ``decisions`` per sensor and
         ``fused_decisions`` (counts, ``stop_rate_ci``, ``not_clear_rate_ci``,
         Wilson over jobs; also apart for ``empty_scenes``, where a STOP is
-        false, and ``rig_scenes``); ``jobs_done``, ``jobs_failed``, ``failed_jobs``.
+        false, and ``rig_scenes``, and ``by_sweep`` per sweep combination); ``jobs_done``, ``jobs_failed``, ``failed_jobs``.
         Only stored numbers enter: no timing, so equal stores give equal bytes.
     """
     (bin_key, edges), = (bins or {None: []}).items()
@@ -148,27 +161,31 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
     decisions: dict = {}
     fused: dict = {}
     empty: set = set()
+    combos: dict = {}                   # sweep values -> their order of first appearance
     for r in ok:
-        decisions.setdefault((r["sensor"], r["kind"]), {})[r["job_id"]] = r["decision"]
-        fused[r["job_id"]] = r["fused_decision"]
+        combo = tuple(r.get(k) for k in sweep_keys)
+        combos.setdefault(combo, len(combos))
+        decisions.setdefault((r["sensor"], r["kind"]), {}).setdefault(combo, {})[
+            r["job_id"]] = r["decision"]
+        fused.setdefault(combo, {})[r["job_id"]] = r["fused_decision"]
         if r["distance_m"] is None:
             empty.add(r["job_id"])
         if r["item"] is None:
             continue
         b = _bin_of(r.get(bin_key), edges) if bin_key else None
-        groups.setdefault((r["sensor"], r["kind"], b, r["item"]), []).append(r)
+        groups.setdefault((r["sensor"], r["kind"], combo, b, r["item"]), []).append(r)
     out_rows = []
     order = {name: i for i, (name, _k) in enumerate(decisions)}
-    for (sensor, kind, b, item) in sorted(groups, key=lambda g: (
-            order[g[0]], -1 if g[2] is None else g[2], g[3])):
-        g = groups[(sensor, kind, b, item)]
+    for (sensor, kind, combo, b, item) in sorted(groups, key=lambda g: (
+            order[g[0]], combos[g[2]], -1 if g[3] is None else g[3], g[4])):
+        g = groups[(sensor, kind, combo, b, item)]
         tprs = [x["tpr"] for x in g if x["tpr"] is not None]
         fprs = [x["fpr"] for x in g if x["fpr"] is not None]
         sums = {k: int(sum(x[k] for x in g)) for k in ("tp", "fn", "fp", "tn")}
         dists = [x["distance_m"] for x in g if x["distance_m"] is not None]
         worst = sorted((x for x in g if x["tpr"] is not None), key=lambda x: (x["tpr"], x["job_id"]))
         out_rows.append({
-            "sensor": sensor, "kind": kind,
+            "sensor": sensor, "kind": kind, "sweep": dict(zip(sweep_keys, combo)),
             "distance_m": round(float(np.mean(dists)), 3) if dists else None,
             "bin": None if b is None else [edges[b], edges[b + 1]],
             "object": item,
@@ -186,11 +203,12 @@ def summarise_campaign(rows: list[dict], *, campaign: str, jobs_total: int,
     done = sorted({r["job_id"] for r in rows})
     return {
         "schema": SUMMARY_SCHEMA, "campaign": campaign, "bin_key": bin_key,
+        "sweep_keys": list(sweep_keys),
         "interval": "95 % Wilson interval of the mean over jobs, at their effective number of trials",
         "jobs_total": jobs_total, "jobs_done": len(done), "jobs_failed": len(failed),
         "failed_jobs": [{"job_id": j, "error": failed[j]} for j in sorted(failed)],
-        "decisions": {name: {"kind": kind, **_decision_counts(d, empty)}
-                      for (name, kind), d in decisions.items()},
-        "fused_decisions": _decision_counts(fused, empty),
+        "decisions": {name: _by_sweep(by_combo, empty, sweep_keys, kind=kind)
+                      for (name, kind), by_combo in decisions.items()},
+        "fused_decisions": _by_sweep(fused, empty, sweep_keys),
         "rows": out_rows,
     }
