@@ -22,7 +22,7 @@ def test_demo_scenarios_cover_the_thesis_comparison():
     assert len(demo_scenarios(quick=True)) == 3
 
 
-def test_run_demo_writes_summary_and_report(tmp_path):
+def test_run_demo_writes_summary_and_report(tmp_path, capsys):
     tiny = [parse_scenario({
         "version": 1, "name": f"tiny-{d:g}m", "seed": i,
         "environment": {"preset": "workshop"}, "rig": {"model": "paper4", "distance_m": d},
@@ -34,7 +34,11 @@ def test_run_demo_writes_summary_and_report(tmp_path):
     row = next(r for r in summary["rows"] if r["object"] == "A" and r["distance_m"] == 3.0)
     assert row["sensor"] == "tof" and row["n_scenes"] == 1
     assert set(row) == {"sensor", "kind", "distance_m", "object", "tpr_mean", "tpr_std",
-                        "fpr_mean", "fpr_std", "n_scenes"}
+                        "fpr_mean", "fpr_std", "n_scenes", "thesis_tpr_mean", "thesis_tpr_std",
+                        "thesis_fpr_mean", "thesis_fpr_std"}
+    text = capsys.readouterr().out          # the tables go to stdout
+    assert "occupancy rule: item" in text and "occupancy rule: thesis" in text
+    assert "development scenes" in text
     assert 0.0 <= row["tpr_mean"] <= 1.0 and row["tpr_std"] == 0.0
     html = (tmp_path / "demo" / "report.html").read_text()
     assert html.count('<table class="rates"') == 4

@@ -22,6 +22,9 @@ from bumperlab.scenario import Scenario, parse_scenario
 
 DEMO_PRESETS = ("corridor", "workshop", "open-hall")
 DEMO_DISTANCES = (3.0, 5.0, 7.0)
+#: Said under every demo table: these scenes chose defaults, their rates measure nothing.
+DEVELOPMENT_SCENES = ("development scenes: the trinocular's defaults were chosen on them; "
+                      "rates of record come from the report campaigns (README, Campaigns)")
 DEMO_SENSORS = ({"kind": "trinocular", "method": "sparse-edge", "pairs": "both"},
                 {"kind": "kinect"}, {"kind": "tof"})
 
@@ -157,7 +160,9 @@ def run_demo(out_dir: str | Path, *, quick: bool = False, workers: int | None = 
         write_text_atomic(stage / "summary.json", json_dumps(summary))
         write_report(stage, stage / "report.html")
         # wide enough for six 'mean±σ (thesis)' cells, also when piped
-        print_tables(summary, console=Console(width=max(Console().width, 150)))
+        wide = Console(width=max(Console().width, 150))
+        for rule in ("item", "thesis"):
+            print_tables(summary, console=wide, rule=rule, caption=DEVELOPMENT_SCENES)
     # the folder is the user's text: no markup, control characters escaped
     shown = printable(str(Path(out_dir)))
     console.print(f"demo: {len(results)} scenes → {shown}/summary.json, {shown}/report.html",

@@ -21,12 +21,14 @@ def summarise_results(results: list[dict]) -> dict:
     -------
     summary : dict
         ``{"schema": ..., "rows": [{sensor, kind, distance_m, object, tpr_mean,
-        tpr_std, fpr_mean, fpr_std, n_scenes}]}`` (population σ over the scenes
+        tpr_std, fpr_mean, fpr_std, n_scenes}, and thesis_tpr_mean ... under the
+        thesis' occupancy rule]}`` (population σ over the scenes
         that define the rate; see :func:`bumperlab.evaluation.rates.summarise`).
         ``sensor`` is the sensor's name in the scenarios (its kind unless
         named otherwise).
     """
     groups: dict = {}
+    thesis: dict = {}
     kinds: dict = {}
     for res in results:
         if res["scenario"]["distance_m"] is None:  # an empty scene has no rig to rate
@@ -36,12 +38,16 @@ def summarise_results(results: list[dict]) -> dict:
         # kind), so two sensors of one kind in a scene stay apart
         for name, s in res["sensors"].items():
             groups.setdefault((name, dist), []).append(s["objects"])
+            thesis.setdefault((name, dist), []).append(
+                s.get("objects_by_occupancy", {}).get("thesis", {}))
             kinds[name] = s["kind"]
     rows = []
     for (name, dist) in sorted(groups):
+        other = summarise(thesis[(name, dist)])
         for obj, stats in sorted(summarise(groups[(name, dist)]).items()):
+            t = {f"thesis_{k}": v for k, v in other.get(obj, {}).items() if k != "n_scenes"}
             rows.append({"sensor": name, "kind": kinds[name], "distance_m": dist, "object": obj,
-                         **stats})
+                         **stats, **t})
     return {"schema": SUMMARY_SCHEMA, "rows": rows}
 
 

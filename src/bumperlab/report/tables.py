@@ -8,7 +8,8 @@ from bumperlab.report.thesis import OBJECTS, thesis_value
 SENSOR_ORDER = ("trinocular", "stereo", "kinect", "tof", "lidar2d")
 
 
-def table_rows(summary: dict, metric: str, distance_m: float, objects=OBJECTS) -> list[dict]:
+def table_rows(summary: dict, metric: str, distance_m: float, objects=OBJECTS,
+               rule: str = "item") -> list[dict]:
     """One table: a row per sensor, a cell per object.
 
     Parameters
@@ -21,6 +22,9 @@ def table_rows(summary: dict, metric: str, distance_m: float, objects=OBJECTS) -
         Rows at exactly this distance (metres) are used.
     objects : sequence of str
         Columns (default A–F).
+    rule : {"item", "thesis"}
+        The occupancy rule: ``item`` reads ``<metric>_mean``, ``thesis``
+        ``thesis_<metric>_mean`` (None where the summary has none).
 
     Returns
     -------
@@ -44,8 +48,9 @@ def table_rows(summary: dict, metric: str, distance_m: float, objects=OBJECTS) -
         cells = {}
         for obj in objects:
             r = by[name].get(obj)
-            cells[obj] = {"mean": None if r is None else r[f"{metric}_mean"],
-                          "std": None if r is None else r[f"{metric}_std"],
+            p = "" if rule == "item" else "thesis_"
+            cells[obj] = {"mean": None if r is None else r.get(f"{p}{metric}_mean"),
+                          "std": None if r is None else r.get(f"{p}{metric}_std"),
                           "thesis": thesis_value(metric, distance_m, kind_of[name], obj)}
         rows.append({"sensor": name, "cells": cells})
     return rows
@@ -86,7 +91,8 @@ def format_cell(cell: dict) -> str:
     return m + t
 
 
-def print_tables(summary: dict, *, console=None) -> None:
+def print_tables(summary: dict, *, console=None, rule: str = "item",
+                 caption: str | None = None) -> None:
     """Print every table with rich (thesis values in brackets).
 
     Parameters
@@ -96,6 +102,10 @@ def print_tables(summary: dict, *, console=None) -> None:
     console : rich.console.Console, optional
         Where to print (default a new Console on standard output); one
         table per metric (TPR, FPR) and distance.
+    rule : {"item", "thesis"}
+        The occupancy rule the cells follow (:func:`table_rows`).
+    caption : str, optional
+        Printed under every table.
     """
     from rich.console import Console
     from rich.table import Table
@@ -103,10 +113,11 @@ def print_tables(summary: dict, *, console=None) -> None:
     console = console or Console()
     for metric in ("tpr", "fpr"):
         for dist in distances(summary):
-            t = Table(title=f"{metric.upper()} at {dist:g} m — mean±σ over scenes (thesis)")
+            t = Table(title=f"{metric.upper()} at {dist:g} m — mean±σ over scenes (thesis), "
+                            f"occupancy rule: {rule}", caption=caption)
             t.add_column("sensor")
             for obj in OBJECTS:
                 t.add_column(obj, justify="right")
-            for row in table_rows(summary, metric, dist):
+            for row in table_rows(summary, metric, dist, rule=rule):
                 t.add_row(row["sensor"], *[format_cell(row["cells"][o]) for o in OBJECTS])
             console.print(t)
