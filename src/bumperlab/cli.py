@@ -184,10 +184,12 @@ def _campaign(campaign_file, out, workers, scheduler, expand, summarize):
         raise InputError("campaign: --out DIR is required to run a campaign")
     try:
         runner.run_campaign(campaign_file, out, workers=workers, scheduler=scheduler)
-    except KeyboardInterrupt:
-        typer.echo(f"bumperlab: interrupted; the finished jobs are stored in {printable(str(out))}"
+    except (KeyboardInterrupt, _Terminated) as exc:
+        how, code = (("interrupted", 130) if isinstance(exc, KeyboardInterrupt)
+                     else ("terminated", 128 + signal.SIGTERM))
+        typer.echo(f"bumperlab: {how}; the finished jobs are stored in {printable(str(out))}"
                    "; run the same command again to resume", err=True)
-        raise typer.Exit(130) from None
+        raise typer.Exit(code) from None
 
 
 @app.command()

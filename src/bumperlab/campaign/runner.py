@@ -86,7 +86,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         share = str(max(1, (os.cpu_count() or 1) // n))
         env = {k: share for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR,
+                               dashboard_address=":0", silence_logs=logging.ERROR,
                                env=env)
         client = Client(cluster)
     else:
