@@ -129,3 +129,33 @@ def test_an_unreachable_scheduler_is_bad_input_and_leaves_nothing(tmp_path):
     with pytest.raises(InputError, match="cannot connect"):
         run_campaign(path, tmp_path / "out", scheduler="tcp://127.0.0.1:9")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_job_that_raises_is_stored_with_its_error_and_the_campaign_goes_on(
+        tmp_path, monkeypatch):
+    """Workers in this process (threads), so that one job's evaluation can be made to fail."""
+    from distributed import LocalCluster
+
+    import bumperlab.pipeline as pipeline
+    from bumperlab.campaign.store import read_job
+
+    real = pipeline.evaluate
+
+    def flaky(scenario, progress=None):
+        if scenario.name.endswith("0001"):
+            raise RuntimeError("the renderer ran out of rays")
+        return real(scenario, progress)
+
+    monkeypatch.setattr(pipeline, "evaluate", flaky)
+    doc = {**CAMPAIGN, "name": "flaky", "jobs": 3, "sweep": {}}
+    path = tmp_path / "flaky.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=":0") as cluster:
+        summary = run_campaign(path, tmp_path / "out", scheduler=cluster.scheduler_address)
+    assert (summary["jobs_done"], summary["jobs_failed"]) == (3, 1)
+    assert summary["failed_jobs"] == [{"job_id": "0001",
+                                       "error": "RuntimeError: the renderer ran out of rays"}]
+    (row,) = read_job(job_path(tmp_path / "out", "0001"), "0001")
+    assert "Traceback" in row["traceback"] and "flaky" in row["traceback"]
+    assert all(r["n_jobs"] <= 2 for r in summary["rows"])
