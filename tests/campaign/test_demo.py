@@ -51,15 +51,19 @@ def test_run_demo_writes_summary_and_report(tmp_path):
 
 
 # -- what a campaign keeps of a scene ------------------------------------------------
-def test_view3d_decimates_evenly_and_keeps_each_points_flag():
-    """10 001 points (x = i mm + 0.4 mm, matched when i % 3 == 0) → 4000 kept,
-    the first and last among them, 2–3 apart, rounded to 1 mm, each with its
-    own flag; a sensor without an evaluation is all unmatched; the rig's box
-    mesh keeps its 8 corners and 12 triangles."""
+def test_view3d_decimates_evenly_and_keeps_each_points_flag_and_class():
+    """10 001 points (x = i mm + 0.4 mm, y = 0, z = 1 m, matched when i % 3 == 0)
+    → 2000 kept, the first and last among them, 5–6 apart, rounded to 1 mm,
+    each with its own flag; classed as on the item (a box whose top is at
+    z = 1 m for x in 2.95–3.05 m) within 0.25 m of it, on the scene within
+    0.25 m of a wall at x = 7.95–8.05 m, else free; a sensor without an
+    evaluation is all unmatched; the rig's box mesh keeps its 8 corners and
+    12 triangles."""
     from types import SimpleNamespace
 
     from bumperlab.campaign.artifacts import VIEW_MAX_POINTS, view3d
     from bumperlab.geometry import PointCloud, make_pose
+    from bumperlab.rig.items import RigItem
     from bumperlab.rig.primitives import Box, pose_tuple
 
     i = np.arange(10_001)
@@ -70,15 +74,26 @@ def test_view3d_decimates_evenly_and_keeps_each_points_flag():
                                  evaluation=SimpleNamespace(point_matched=i % 3 == 0)),
         "tof": SimpleNamespace(evaluated_cloud=PointCloud(np.ones((5, 3)), np.zeros(3)),
                                evaluation=None)}
-    box = Box(pose_tuple(make_pose(None, (3.0, 0.0, 0.5))), (0.1, 1.0, 1.0))
-    view = view3d(SimpleNamespace(rig=SimpleNamespace(items=[box])), outputs)
+    item = RigItem("A", "box", (Box(pose_tuple(make_pose(None, (3.0, 0.0, 0.5))),
+                                    (0.1, 1.0, 1.0)),))
+    wall = Box(pose_tuple(make_pose(None, (8.0, 0.0, 1.0))), (0.1, 2.0, 2.0)).to_mesh()
+    sim = SimpleNamespace(rig=SimpleNamespace(items=[item]), scene=SimpleNamespace(mesh=wall))
+    view = view3d(sim, outputs)
     pts = np.array(view["sensors"]["trino"]["points"])
-    assert len(pts) == VIEW_MAX_POINTS == 4000
+    assert len(pts) == VIEW_MAX_POINTS == 2000
     kept = np.rint(pts[:, 0] * 1000).astype(int)
     np.testing.assert_allclose(pts[:, 0], kept / 1000.0, atol=1e-12)   # 0.4 mm rounded off
-    assert kept[0] == 0 and kept[-1] == 10_000 and set(np.diff(kept)) == {2, 3}
+    assert kept[0] == 0 and kept[-1] == 10_000 and set(np.diff(kept)) == {5, 6}
     assert view["sensors"]["trino"]["matched"] == (kept % 3 == 0).tolist()
-    assert view["sensors"]["tof"] == {"points": [[1.0, 1.0, 1.0]] * 5, "matched": [False] * 5}
+    assert view["point_classes"] == ["item", "frame", "scene", "free"]
+    cls = np.array(view["sensors"]["trino"]["point_class"])
+    x = pts[:, 0]
+    assert (cls[(x > 2.71) & (x < 3.29)] == 0).all()
+    assert (cls[(x > 7.71) & (x < 8.29)] == 2).all()
+    far = (x < 2.69) | ((x > 3.31) & (x < 7.69)) | (x > 8.31)
+    assert (cls[far] == 3).all() and np.isin(cls, [0, 2, 3]).all()
+    assert view["sensors"]["tof"] == {"points": [[1.0, 1.0, 1.0]] * 5, "matched": [False] * 5,
+                                      "point_class": [3] * 5}
     rig = np.array(view["rig"]["vertices"])
     assert rig.shape == (8, 3) and len(view["rig"]["faces"]) == 12
     np.testing.assert_allclose([rig.min(0), rig.max(0)], [[2.95, -0.5, 0.0], [3.05, 0.5, 1.0]])

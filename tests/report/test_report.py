@@ -4,7 +4,6 @@ headless browser."""
 import json
 import re
 import shutil
-import subprocess
 
 import numpy as np
 import pytest
@@ -69,28 +68,10 @@ def test_report_is_self_contained(campaign):
     assert "src=\"http" not in text and "cdn.plot.ly" not in text.split("<script>")[0]
 
 
-def _chromium():
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        path = shutil.which(name)
-        if path:
-            return path
-    raise AssertionError("no Chromium on this machine: `make test` installs Debian's chromium")
-
-
-def test_report_loads_in_headless_chromium(campaign, tmp_path):
-    page = write_report(campaign, campaign / "report.html")
-    profile = tmp_path / "profile"
-    r = subprocess.run(
-        [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-         "--no-first-run", "--disable-background-networking", "--disable-component-update",
-         "--disable-sync", f"--user-data-dir={profile}", "--virtual-time-budget=5000",
-         "--dump-dom", page.as_uri()],
-        capture_output=True, text=True, timeout=120)
-    dom = r.stdout
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert 'id="js-errors" hidden=""' in dom, dom[dom.find("js-errors") - 50:][:500]
+def test_report_loads_in_headless_chromium(campaign, dump_dom):
+    dom = dump_dom(write_report(campaign, campaign / "report.html"))
     assert dom.count('class="rates"') == 4
-    assert dom.count("plot-container") >= 1 + 3  # TPR-vs-distance + one 3D view per scene
+    assert dom.count("plot-container") >= 1 + 3  # rates of the one sensor + a 3D view per scene
 
 
 def test_two_sensors_of_one_kind_stay_apart():
@@ -109,7 +90,7 @@ def test_report_is_the_same_bytes_every_time(campaign, tmp_path):
     assert write_report(copy, tmp_path / "two.html").read_bytes() == first
     text = first.decode()
     # Each chart's div has a fixed id that its script draws into.
-    ids = ["tpr-vs-distance", "view3d-0", "view3d-1", "view3d-2"]
+    ids = ["tpr-vs-distance-0", "view3d-0", "view3d-1", "view3d-2"]
     for div_id in ids:
         assert text.count(f'id="{div_id}"') == 1 and f'getElementById("{div_id}")' in text
     assert not re.search(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}", text)
@@ -159,3 +140,61 @@ def test_print_tables_prints_every_metric_and_distance():
         assert title in text
     assert "0.83±0.05 (0.43)" in text and "0.10±0.00 (0.37)" in text
     assert "0.50±0.05" in text and "(0.73)" not in text            # no thesis value at 7 m
+
+
+# -- what the demo report embeds -----------------------------------------------------
+def test_embedded_images_are_scaled_and_take_the_smaller_encoding(tmp_path):
+    """A noisy 640×480 camera image embeds as a 480×360 JPEG several times
+    smaller than its PNG; a sparse disparity preview (black but for a few
+    dots) as PNG; a small image keeps its size."""
+    import cv2
+
+    from bumperlab.report.html import EMBED_WIDTH, embedded_image
+
+    rng = np.random.default_rng(0)
+    photo = np.clip(rng.normal(128, 20, (480, 640)) + np.linspace(0, 80, 640), 0, 255)
+    write_png(tmp_path / "left.png", photo.astype(np.uint8))
+    data, mime = embedded_image(tmp_path / "left.png")
+    assert mime == "image/jpeg" and EMBED_WIDTH == 480
+    assert cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED).shape == (360, 480)
+    assert len(data) < (tmp_path / "left.png").stat().st_size / 3
+
+    sparse = np.zeros((480, 640, 3), np.uint8)
+    sparse[rng.integers(0, 480, 40), rng.integers(0, 640, 40)] = (0, 200, 255)
+    cv2.imwrite(str(tmp_path / "disparity.png"), sparse)
+    data, mime = embedded_image(tmp_path / "disparity.png")
+    assert mime == "image/png"
+    assert cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED).shape == (360, 480, 3)
+
+    write_png(tmp_path / "tof.png", photo[:144, :176].astype(np.uint8))
+    data, _ = embedded_image(tmp_path / "tof.png")
+    assert cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED).shape == (144, 176)
+
+
+def test_3d_view_colours_points_by_what_they_lie_on(campaign):
+    """With classes, one legend entry per class present, with its count; a
+    view3d.json without classes falls back to matched / unmatched."""
+    from bumperlab.report.html import _view3d
+
+    view = {"rig": None, "point_classes": ["item", "frame", "scene", "free"],
+            "sensors": {"kinect": {"points": [[3, 0, 0.1], [3, 0.1, 0.2], [6, 2, 1],
+                                              [6, 2.5, 1], [6, 3, 1], [4.5, 0, 1]],
+                                   "matched": [True, True, False, False, False, False],
+                                   "point_class": [0, 0, 2, 2, 2, 3]}}}
+    text = _view3d(view, "t", "v")
+    assert "kinect: on a test item (2)" in text
+    assert "kinect: on the scene (walls, floor, fixtures) (3)" in text
+    assert "kinect: in free space (phantom) (1)" in text
+    assert "on the rig's frame" not in text        # no point on it: no legend entry
+    assert "green" in text and "darkgoldenrod" in text and "red" in text
+    old = build_report(campaign)
+    assert "trino: matched (1)" in old and "trino: unmatched (1)" in old
+
+
+def test_scene_text_rounds_the_nearest_obstacle(campaign):
+    res_path = campaign / "scenes" / "s1-3m" / "results.json"
+    res = json.loads(res_path.read_text())
+    res["bumper"]["nearest_obstacle_m"] = 0.03718635439872742
+    res_path.write_text(json.dumps(res))
+    text = build_report(campaign)
+    assert "nearest obstacle 0.04 m" in text and "0.0371" not in text

@@ -9,7 +9,7 @@ import numpy as np
 from bumperlab.io.atomic import json_dumps, write_text_atomic
 
 #: At most this many points per sensor go into the report's 3D view.
-VIEW_MAX_POINTS = 4000
+VIEW_MAX_POINTS = 2000
 
 
 def _subsample(n: int, k: int) -> np.ndarray:
@@ -18,13 +18,14 @@ def _subsample(n: int, k: int) -> np.ndarray:
 
 
 def view3d(sim, outputs) -> dict:
-    """Points coloured matched / false per sensor and the rig mesh (decimated).
+    """Points per sensor with what each lies on, and the rig mesh.
 
     Parameters
     ----------
     sim : object
-        The built simulation; ``sim.rig`` (None for no rig) has ``items``,
-        each with ``to_mesh()``.
+        The built simulation: ``sim.rig`` (None for no rig) has ``items``
+        (RigItems, each with ``to_mesh()``); ``sim.scene.mesh`` the scene's
+        surfaces (none without ``sim.scene``).
     outputs : dict
         Sensor name → output with ``evaluated_cloud.points`` (n, 3) metres and
         ``evaluation`` (None, or with ``point_matched`` (n,) bool).
@@ -33,26 +34,36 @@ def view3d(sim, outputs) -> dict:
     -------
     dict
         ``rig``: None or ``{"vertices": [[x, y, z], ...] (metres, rounded to
-        0.1 mm), "faces": [[i, j, k], ...]}``; ``sensors``: name →
-        ``{"points": ..., "matched": ...}``, at most :data:`VIEW_MAX_POINTS`
-        evenly spaced points (first and last kept), rounded to 1 mm, and
-        their matched flags (all False without an evaluation).
+        1 mm), "faces": [[i, j, k], ...]}``; ``point_classes``: the class
+        names; ``sensors``: name → ``{"points", "matched", "point_class"}``,
+        at most :data:`VIEW_MAX_POINTS` evenly spaced points (first and last
+        kept), rounded to 1 mm, their matched flags (all False without an
+        evaluation) and classes (index into ``point_classes``,
+        :func:`bumperlab.evaluation.point_classes.classify_points`).
     """
-    view: dict = {"sensors": {}, "rig": None}
-    if sim.rig is not None:
+    from bumperlab.evaluation.point_classes import POINT_CLASSES, classify_points
+
+    view: dict = {"sensors": {}, "rig": None, "point_classes": list(POINT_CLASSES)}
+    items = tuple(sim.rig.items) if sim.rig is not None else ()
+    if items:
         import trimesh
 
-        mesh = trimesh.util.concatenate([it.to_mesh() for it in sim.rig.items])
-        view["rig"] = {"vertices": np.round(mesh.vertices, 4).tolist(),
+        mesh = trimesh.util.concatenate([it.to_mesh() for it in items])
+        view["rig"] = {"vertices": np.round(mesh.vertices, 3).tolist(),
                        "faces": mesh.faces.tolist()}
+    scene = getattr(sim, "scene", None)
+    triangles = (np.asarray(scene.mesh.triangles, float) if scene is not None
+                 and len(scene.mesh.faces) else np.zeros((0, 3, 3)))
     for name, out in outputs.items():
         ev = getattr(out, "evaluation", None)
         pts = out.evaluated_cloud.points
         matched = (np.asarray(ev.point_matched, bool) if ev is not None
                    else np.zeros(len(pts), bool))
         idx = _subsample(len(pts), VIEW_MAX_POINTS)
+        classes = classify_points(pts[idx], items, triangles)
         view["sensors"][name] = {"points": np.round(pts[idx], 3).tolist(),
-                                 "matched": matched[idx].tolist()}
+                                 "matched": matched[idx].tolist(),
+                                 "point_class": classes.tolist()}
     return view
 
 

@@ -10,7 +10,10 @@ import html
 import json
 from pathlib import Path
 
+import numpy as np
+
 from bumperlab.io.atomic import write_text_atomic
+from bumperlab.report.charts import plot_html, rates_figure
 from bumperlab.report.tables import OBJECTS, distances, format_cell, table_rows
 
 _CSS = """
@@ -19,6 +22,8 @@ table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:
 th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums}
 img{max-width:320px;margin:2px;border:1px solid #ccc}figure{display:inline-block;margin:4px}
 figcaption{font-size:small;color:#555}.scene{border-top:2px solid #888;margin-top:2em}
+img.thumb{width:180px}.splits table{display:inline-table;margin-right:1.5em;vertical-align:top}
+td{white-space:nowrap}td.wrap{white-space:normal;max-width:50em}
 """
 
 
@@ -34,9 +39,57 @@ document.addEventListener('DOMContentLoaded', function () {
 });"""
 
 
+def page_head(title: str) -> str:
+    """A page's start: styles, the JavaScript error trap, plotly.js (once),
+    ``<body>`` and the error box the browser test reads."""
+    from plotly.offline import get_plotlyjs
+
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
+            f"</title><style>{_CSS}</style><script>{_ERROR_TRAP}</script>"
+            f"<script>{get_plotlyjs()}</script></head><body>\n"
+            '<pre id="js-errors" hidden></pre>')
+
+
+def data_uri(data: bytes, mime: str = "image/jpeg") -> str:
+    """``data:<mime>;base64,...`` of some bytes (an image embedded in the page)."""
+    return f"data:{mime};base64,{base64.b64encode(data).decode('ascii')}"
+
+
+#: Embedded images are scaled to at most this width (px; shown at 320 px).
+EMBED_WIDTH = 480
+EMBED_JPEG_QUALITY = 80
+
+
+def embedded_image(path: Path) -> tuple[bytes, str]:
+    """An 8-bit image file as the report embeds it: at most :data:`EMBED_WIDTH`
+    px wide, as JPEG or PNG, whichever is smaller (a sparse disparity map
+    packs better as PNG).
+
+    Parameters
+    ----------
+    path : Path
+        An 8-bit PNG (grey or BGR).
+
+    Returns
+    -------
+    (bytes, str)
+        The encoded image and its MIME type.
+    """
+    import cv2
+
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    h, w = img.shape[:2]
+    if w > EMBED_WIDTH:
+        img = cv2.resize(img, (EMBED_WIDTH, max(1, round(h * EMBED_WIDTH / w))),
+                         interpolation=cv2.INTER_AREA)
+    _ok, jpg = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, EMBED_JPEG_QUALITY])
+    _ok, png = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    return (jpg.tobytes(), "image/jpeg") if len(jpg) <= len(png) else (png.tobytes(), "image/png")
+
+
 def _img_tag(path: Path, caption: str) -> str:
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
-    return (f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+    data, mime = embedded_image(path)
+    return (f'<figure><img alt="{html.escape(caption)}" src="{data_uri(data, mime)}">'
             f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
 
@@ -52,33 +105,23 @@ def _table_html(summary: dict, metric: str, dist: float) -> str:
             f"<caption>{title}</caption><tr><th>sensor</th>{head}</tr>{body}</table>")
 
 
-def _plot_html(fig, div_id: str) -> str:
-    """A figure's ``<div>`` and script, plotly.js left out (the page embeds it
-    once).
-
-    Plotly names the div with a random UUID unless told; a fixed ``div_id``
-    keeps the same campaign's report the same bytes.
-    """
-    return fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id)
+#: Colour and legend text of each point class (view3d.json ``point_classes``).
+_CLASS_STYLE = {"item": ("green", "on a test item"),
+                "frame": ("royalblue", "on the rig's frame"),
+                "scene": ("darkgoldenrod", "on the scene (walls, floor, fixtures)"),
+                "free": ("red", "in free space (phantom)")}
 
 
-def _tpr_vs_distance(summary: dict) -> str:
-    import plotly.graph_objects as go
-
-    fig = go.Figure()
-    series: dict = {}
-    for r in summary["rows"]:
-        if r["tpr_mean"] is not None:
-            series.setdefault((r["sensor"], r["object"]), []).append((r["distance_m"],
-                                                                      r["tpr_mean"]))
-    for (sensor, obj), pts in sorted(series.items()):
-        pts.sort()
-        fig.add_trace(go.Scatter(x=[p[0] for p in pts], y=[p[1] for p in pts],
-                                 mode="lines+markers", name=f"{sensor} {obj}"))
-    fig.update_layout(title="TPR against distance, per sensor and item",
-                      xaxis_title="distance (m)", yaxis_title="TPR", yaxis_range=[0, 1.05],
-                      height=450)
-    return _plot_html(fig, "tpr-vs-distance")
+def _point_groups(s: dict, classes: list) -> list[tuple]:
+    """(colour, legend text, points) per class present; matched/unmatched for
+    a view3d.json written before points had classes."""
+    pts = s["points"]
+    if "point_class" in s and classes:
+        code = s["point_class"]
+        return [(*_CLASS_STYLE.get(c, ("black", c)), [p for p, k in zip(pts, code) if k == n])
+                for n, c in enumerate(classes)]
+    return [(colour, what, [p for p, m in zip(pts, s["matched"]) if m == want])
+            for want, colour, what in ((True, "green", "matched"), (False, "red", "unmatched"))]
 
 
 def _view3d(view: dict, title: str, div_id: str) -> str:
@@ -87,21 +130,24 @@ def _view3d(view: dict, title: str, div_id: str) -> str:
     fig = go.Figure()
     rig = view.get("rig")
     if rig and rig["faces"]:
-        v = rig["vertices"]
-        f = rig["faces"]
-        fig.add_trace(go.Mesh3d(x=[p[0] for p in v], y=[p[1] for p in v], z=[p[2] for p in v],
-                                i=[t[0] for t in f], j=[t[1] for t in f], k=[t[2] for t in f],
-                                color="lightgrey", opacity=0.5, name="rig (ground truth)"))
+        # text lists: shorter in the page than plotly's binary float64 arrays
+        v = np.round(np.asarray(rig["vertices"], float), 3).T.tolist()
+        f = np.asarray(rig["faces"], np.int64).T.tolist()
+        fig.add_trace(go.Mesh3d(x=v[0], y=v[1], z=v[2], i=f[0], j=f[1],
+                                k=f[2], color="lightgrey", opacity=0.5,
+                                name="rig (ground truth)", hoverinfo="skip"))
+    classes = view.get("point_classes") or []
     for name, s in view.get("sensors", {}).items():
-        pts, flag = s["points"], s["matched"]
-        for want, colour, what in ((True, "green", "true positive"), (False, "red", "false")):
-            sel = [p for p, m in zip(pts, flag) if m == want]
-            fig.add_trace(go.Scatter3d(x=[p[0] for p in sel], y=[p[1] for p in sel],
-                                       z=[p[2] for p in sel], mode="markers",
+        for colour, what, sel in _point_groups(s, classes):
+            if not sel:
+                continue
+            # 1 cm is finer than any sensor here resolves at the rig's distances
+            p = np.round(np.asarray(sel, float), 2).T.tolist()
+            fig.add_trace(go.Scatter3d(x=p[0], y=p[1], z=p[2], mode="markers",
                                        marker={"size": 1.5, "color": colour},
                                        name=f"{name}: {what} ({len(sel)})"))
     fig.update_layout(title=title, height=550, scene={"aspectmode": "data"})
-    return _plot_html(fig, div_id)
+    return plot_html(fig, div_id)
 
 
 def build_report(campaign_dir: str | Path) -> str:
@@ -118,25 +164,23 @@ def build_report(campaign_dir: str | Path) -> str:
     -------
     str
         One self-contained HTML page: plotly.js embedded once, the TPR and
-        FPR table per distance, the TPR-against-distance plot, and per scene
+        FPR table per distance, TPR and FPR against distance per sensor, and per scene
         its bumper decision, 8-bit images (base64) and 3D view. The same
         folder gives the same text.
     """
-    from plotly.offline import get_plotlyjs
-
     d = Path(campaign_dir)
     summary = json.loads((d / "summary.json").read_text())
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>bumperlab report"
-             f"</title><style>{_CSS}</style><script>{_ERROR_TRAP}</script>"
-             f"<script>{get_plotlyjs()}</script></head><body>",
-             '<pre id="js-errors" hidden></pre>',
+    parts = [page_head("bumperlab report"),
              "<h1>bumperlab: uniform evaluation of 3D sensors against the test rig</h1>",
              "<p>TPR = Tp/(Tp+Fn), FPR = Fp/(Fp+Tn) from a 0.15 m occupancy grid "
              "(SPEC §7). Thesis values (Tables 3.1–3.4) in brackets.</p>"]
     for metric in ("tpr", "fpr"):
         for dist in distances(summary):
             parts.append(_table_html(summary, metric, dist))
-    parts.append(_tpr_vs_distance(summary))
+    sensors = list(dict.fromkeys(r["sensor"] for r in summary["rows"]))
+    for k, sensor in enumerate(sensors):     # one figure per sensor, a panel per item
+        parts.append(rates_figure([r for r in summary["rows"] if r["sensor"] == sensor],
+                                  sensor, f"tpr-vs-distance-{k}"))
     for number, scene_dir in enumerate(sorted((d / "scenes").glob("*"))):
         res_path = scene_dir / "results.json"
         if not res_path.exists():
@@ -144,8 +188,9 @@ def build_report(campaign_dir: str | Path) -> str:
         res = json.loads(res_path.read_text())
         parts.append(f'<div class="scene"><h2>{html.escape(res["scenario"]["name"])}</h2>')
         b = res["bumper"]
+        near = b["nearest_obstacle_m"]
         parts.append(f"<p>bumper: <b>{b['decision'].upper()}</b>, nearest obstacle "
-                     f"{b['nearest_obstacle_m']} m</p>")
+                     f"{'–' if near is None else f'{near:.2f}'} m</p>")
         for name, s in res["sensors"].items():
             # 8-bit camera/IR/amplitude images and the false-colour previews;
             # the 16-bit depth and disparity PNGs are for programs, not eyes.
