@@ -14,7 +14,8 @@ import numpy as np
 
 from bumperlab.io.atomic import write_text_atomic
 from bumperlab.report.charts import plot_html, rates_figure
-from bumperlab.report.tables import OBJECTS, distances, format_cell, table_rows
+from bumperlab.report.tables import (OBJECTS, SENSOR_ORDER, distances, format_cell,
+                                     table_rows)
 
 _CSS = """
 body{font-family:system-ui,sans-serif;margin:2em;max-width:1400px;color:#222}
@@ -112,6 +113,10 @@ _CLASS_STYLE = {"item": ("green", "on a test item"),
                 "free": ("red", "in free space (phantom)")}
 
 
+#: Marker of each sensor's points (colour says the class).
+_SYMBOLS = ("circle", "diamond", "square", "cross", "x")
+
+
 def _point_groups(s: dict, classes: list) -> list[tuple]:
     """(colour, legend text, points) per class present; matched/unmatched for
     a view3d.json written before points had classes."""
@@ -137,16 +142,17 @@ def _view3d(view: dict, title: str, div_id: str) -> str:
                                 k=f[2], color="lightgrey", opacity=0.5,
                                 name="rig (ground truth)", hoverinfo="skip"))
     classes = view.get("point_classes") or []
-    for name, s in view.get("sensors", {}).items():
+    for n, (name, s) in enumerate(view.get("sensors", {}).items()):
         for colour, what, sel in _point_groups(s, classes):
             if not sel:
                 continue
             # 1 cm is finer than any sensor here resolves at the rig's distances
             p = np.round(np.asarray(sel, float), 2).T.tolist()
-            fig.add_trace(go.Scatter3d(x=p[0], y=p[1], z=p[2], mode="markers",
-                                       marker={"size": 1.5, "color": colour},
+            marker = {"size": 1.5, "color": colour, "symbol": _SYMBOLS[n % len(_SYMBOLS)]}
+            fig.add_trace(go.Scatter3d(x=p[0], y=p[1], z=p[2], mode="markers", marker=marker,
                                        name=f"{name}: {what} ({len(sel)})"))
-    fig.update_layout(title=title, height=550, scene={"aspectmode": "data"})
+    fig.update_layout(title=title, height=550, scene={"aspectmode": "data"},
+                      legend={"itemsizing": "constant"})
     return plot_html(fig, div_id)
 
 
@@ -177,7 +183,9 @@ def build_report(campaign_dir: str | Path) -> str:
     for metric in ("tpr", "fpr"):
         for dist in distances(summary):
             parts.append(_table_html(summary, metric, dist))
-    sensors = list(dict.fromkeys(r["sensor"] for r in summary["rows"]))
+    kind_of = {r["sensor"]: r.get("kind", r["sensor"]) for r in summary["rows"]}
+    sensors = sorted(kind_of, key=lambda n: (SENSOR_ORDER.index(kind_of[n])
+                                             if kind_of[n] in SENSOR_ORDER else 99, n))
     for k, sensor in enumerate(sensors):     # one figure per sensor, a panel per item
         parts.append(rates_figure([r for r in summary["rows"] if r["sensor"] == sensor],
                                   sensor, f"tpr-vs-distance-{k}"))
