@@ -131,3 +131,25 @@ def test_a_240_job_report_stays_under_10_mb(tmp_path):
                                n_failed=20)
     size = write_campaign_report(tmp_path, summary, rows).stat().st_size
     assert size < 10e6, size
+
+
+def test_rates_figure_draws_a_panel_per_item_with_its_bands():
+    """Two items × two bins: four bands (TPR and FPR of each item), one line
+    per rate and item, the hover text rounded; a row without an interval
+    (the demo's) gets a line and no band."""
+    from bumperlab.report.charts import rates_figure
+
+    def row(item, lo, hi, dist, tpr, ci):
+        return {"object": item, "bin": [lo, hi], "distance_m": dist, "tpr_mean": tpr,
+                "tpr_ci": ci, "fpr_mean": 0.05, "fpr_ci": [0.01, 0.1], "n_jobs": 5,
+                "share_tpr_below_0_5": 0.4}
+    rows = [row("A", 3, 4, 3.4567, 0.6234, [0.57, 0.67]), row("A", 4, 5, 4.5, 0.5, [0.4, 0.6]),
+            row("B", 3, 4, 3.5, 0.9, [0.8, 0.95]), row("B", 4, 5, 4.5, 0.7, [0.6, 0.8])]
+    text = rates_figure(rows, "trino", "rates-0")
+    assert text.count('"fill":"toself"') == 4 and text.count('"mode":"lines+markers"') == 4
+    assert "A 3.00\\u20134.00 m: TPR 0.62 [0.57, 0.67], 5 jobs; 40% of jobs below 0.5" in text
+    assert '"x":[3.46,4.5]' in text and 'id="rates-0"' in text
+    demo = [{"object": "A", "distance_m": 3.0, "tpr_mean": 0.8, "tpr_std": 0.1,
+             "fpr_mean": 0.0, "fpr_std": 0.0, "n_scenes": 3}]
+    text = rates_figure(demo, "kinect", "d")
+    assert '"fill":"toself"' not in text and "A 3.00 m: TPR 0.80 \\u00b10.10, 3 scenes" in text
