@@ -3,7 +3,7 @@ by the spread of TPR (hand-counted rows)."""
 
 import pytest
 
-from bumperlab.evaluation.intervals import pooled_interval
+from bumperlab.evaluation.intervals import mean_rate_interval
 from bumperlab.evaluation.splits import (STORE_COLUMNS, job_rates, parameter_columns,
                                          rates_by_parameter, split_labels)
 
@@ -69,9 +69,9 @@ def test_rates_by_parameter_pool_each_value_and_rank_by_spread():
     base, corr = preset["splits"]
     assert (base["value"], base["n_jobs"], base["tp"], base["fn"]) == ("basement", 3, 6, 24)
     assert base["tpr"] == pytest.approx(0.2) and corr["tpr"] == pytest.approx(0.9)
-    assert base["tpr_ci"] == pooled_interval([2, 3, 1], [10, 10, 10])
+    assert base["tpr_ci"] == mean_rate_interval([0.2, 0.3, 0.1], [10, 10, 10])
     assert base["fpr"] == pytest.approx(0.1)
-    assert base["fpr_ci"] == pooled_interval([1] * 3, [10] * 3)
+    assert base["fpr_ci"] == mean_rate_interval([0.1] * 3, [10] * 3)
     assert preset["spread"] == pytest.approx(0.7) and not preset["numeric"]
     assert (preset["lowest"], preset["highest"]) == ("basement", "corridor")
     assert preset["separated"] and base["tpr_ci"][1] < corr["tpr_ci"][0]

@@ -2,16 +2,16 @@
 
 Plain functions on the store's rows (:func:`bumperlab.campaign.store.read_rows`):
 one row per job × sensor × item with ``tp``, ``fn``, ``fp``, ``tn``, plus one
-column per sampled or swept key. A job's counts are pooled over its items, and
-a split value's rate over its jobs, with the 95 % interval of
-:func:`~bumperlab.evaluation.intervals.pooled_interval`.
+column per sampled or swept key. A job's counts are pooled over its items; a
+split value's rate is the mean over its jobs, with the 95 % interval of
+:func:`~bumperlab.evaluation.intervals.mean_rate_interval`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from bumperlab.evaluation.intervals import pooled_interval
+from bumperlab.evaluation.intervals import mean_rate_interval
 
 #: The store's own columns (``bumperlab.campaign.store.COLUMNS``); every other
 #: column of a row is a sampled or swept parameter.
@@ -19,7 +19,8 @@ STORE_COLUMNS = frozenset((
     "job_id", "seed", "distance_m", "fused_decision", "sensor", "kind", "item", "tp", "fn",
     "fp", "tn", "tpr", "fpr", "matched_points", "points", "decision", "nearest_obstacle_m",
     "reason", "thumbnail", "capture_ms", "detect_ms", "evaluate_ms", "job_s", "error",
-    "traceback"))
+    "traceback", "occupancy", "thesis_tp", "thesis_fn", "thesis_fp", "thesis_tn", "thesis_tpr",
+    "thesis_fpr"))
 #: A numeric parameter with more distinct values than this is split in bins.
 MAX_CATEGORIES = 6
 #: Bins of a numeric parameter (equal numbers of jobs).
@@ -126,15 +127,16 @@ def split_labels(values: list, *, n_bins: int = N_BINS,
 
 
 def _pooled(jobs: list[dict], hit: str, miss: str) -> tuple:
-    k = [j[hit] for j in jobs]
-    n = [j[hit] + j[miss] for j in jobs]
-    total = sum(n)
-    return (sum(k) / total if total else None), pooled_interval(k, n)
+    """Mean rate over the jobs that define it, and its interval."""
+    jobs = [j for j in jobs if j[hit] + j[miss] > 0]
+    rates = [j[hit] / (j[hit] + j[miss]) for j in jobs]
+    trials = [j[hit] + j[miss] for j in jobs]
+    return (float(np.mean(rates)) if rates else None), mean_rate_interval(rates, trials)
 
 
 def rates_by_parameter(rows: list[dict], *, min_jobs: int = MIN_JOBS, n_bins: int = N_BINS,
                        max_categories: int = MAX_CATEGORIES) -> list[dict]:
-    """Pooled TPR and FPR per value of each parameter, parameters ranked.
+    """Mean TPR and FPR over jobs per value of each parameter, parameters ranked.
 
     Parameters
     ----------

@@ -62,7 +62,7 @@ def _rates_table(rows: list[dict], sensor: str) -> str:
                       f'{_ci(r["tpr_ci"])} · {share:.0%}</td>')
         body += f"<tr><th>{_E(item)}</th>{cells}</tr>"
     return (f'<table class="campaign-rates"><caption>{_E(sensor)}: mean TPR over jobs '
-            f"[95 % interval of the pooled TPR] · share of jobs with TPR &lt; 0.5</caption>"
+            f"[95 % interval] · share of jobs with TPR &lt; 0.5</caption>"
             f"<tr><th>item</th>{head}</tr>{body}</table>")
 
 
@@ -89,7 +89,7 @@ def _decisions_table(summary: dict) -> str:
 
 
 def _ranking_html(splits: list[dict], sensor: str) -> str:
-    """Parameters ranked by the spread of pooled TPR over their values, then
+    """Parameters ranked by the spread of mean TPR over their values, then
     each parameter's values."""
     mine = [s for s in splits if s["sensor"] == sensor]
     if not mine:
@@ -110,7 +110,7 @@ def _ranking_html(splits: list[dict], sensor: str) -> str:
             f"<td class='num'>{_rate(s['fpr'])} {_ci(s['fpr_ci'])}</td></tr>"
             for s in e["splits"])
         detail += (f"<table class='split'><caption>{_E(sensor)}: by {_E(e['parameter'])}"
-                   "</caption><tr><th>value</th><th>jobs</th><th>pooled TPR [95 %]</th>"
+                   "</caption><tr><th>value</th><th>jobs</th><th>mean TPR [95 %]</th>"
                    f"<th>pooled FPR [95 %]</th></tr>{rows}</table>")
     return (f"<table class='ranking'><caption>{_E(sensor)}: parameters by how much the "
             f"pooled TPR varies across their values (values with fewer than {MIN_JOBS} jobs "
