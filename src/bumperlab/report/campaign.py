@@ -111,9 +111,9 @@ def _ranking_html(splits: list[dict], sensor: str) -> str:
             for s in e["splits"])
         detail += (f"<table class='split'><caption>{_E(sensor)}: by {_E(e['parameter'])}"
                    "</caption><tr><th>value</th><th>jobs</th><th>mean TPR [95 %]</th>"
-                   f"<th>pooled FPR [95 %]</th></tr>{rows}</table>")
+                   f"<th>mean FPR [95 %]</th></tr>{rows}</table>")
     return (f"<table class='ranking'><caption>{_E(sensor)}: parameters by how much the "
-            f"pooled TPR varies across their values (values with fewer than {MIN_JOBS} jobs "
+            f"mean TPR varies across their values (values with fewer than {MIN_JOBS} jobs "
             "do not rank)</caption><tr><th>parameter</th><th>spread</th><th>lowest TPR</th>"
             f"<th>highest TPR</th><th>intervals apart</th></tr>{rank}</table>"
             f"<div class='splits'>{detail}</div>")
@@ -218,7 +218,7 @@ def build_campaign_report(out_dir: str | Path, summary: dict, rows: list[dict]) 
         parts.append(_rates_table(mine, sensor))
     parts += ["<h2>Bumper decisions</h2>", _decisions_table(summary),
               "<h2>What explains the misses</h2>",
-              "<p>Per sampled parameter, the TPR pooled over the jobs of each value "
+              "<p>Per sampled parameter, the mean TPR over the jobs of each value "
               "(categorical parameters) or of each bin of equal numbers of jobs (numeric "
               "ones), items of a job pooled.</p>"]
     parts += [_ranking_html(splits, s) for s in dict.fromkeys(e["sensor"] for e in splits)]
