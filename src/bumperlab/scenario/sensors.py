@@ -196,7 +196,7 @@ class TrinocularConfig(_StereoOptions, _SensorBase):
     kind: Literal["trinocular"]
     pairs: Literal["both", "horizontal", "vertical"] = "both"
     vertical_baseline_m: Baseline | None = None  # default: baseline_m
-    auto_exposure: bool = True       # exposure from the Left image's median radiance
+    auto_exposure: bool = False      # exposure from the Left image's median radiance
     # cameras rendered turned away from their calibration (Miscalibration)
     miscalibration: Miscalibrations = ()
 
@@ -213,7 +213,7 @@ class StereoConfig(_StereoOptions, _SensorBase):
     """
 
     kind: Literal["stereo"]
-    auto_exposure: bool = True       # exposure from the Left image's median radiance
+    auto_exposure: bool = False      # exposure from the Left image's median radiance
     # cameras rendered turned away from their calibration (Miscalibration)
     miscalibration: Miscalibrations = ()
 
