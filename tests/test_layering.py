@@ -1,7 +1,7 @@
 """Data flows one way: a stage imports only the stages below it.
 
 rig → world → sensors → stereo → bumper → groundtruth → evaluation → report;
-beside them ``geometry``, ``errors``, ``text``, ``yaml12`` and ``scenario``
+beside them ``geometry``, ``errors``, ``text``, ``yaml12``, ``registry`` and ``scenario``
 (what every stage may read), ``io`` (files; the report reads through it), and
 on top ``campaign``, ``pipeline`` and ``cli``, which no stage imports.
 """
@@ -14,7 +14,7 @@ import pytest
 import bumperlab
 
 STAGES = ["rig", "world", "sensors", "stereo", "bumper", "groundtruth", "evaluation", "report"]
-FOUNDATIONS = {"geometry", "errors", "text", "yaml12", "scenario"}
+FOUNDATIONS = {"geometry", "errors", "text", "yaml12", "scenario", "registry"}
 #: Beyond the lower stages and the foundations, what a stage may import.
 EXTRA = {"report": {"io"}}
 SRC = Path(bumperlab.__file__).parent

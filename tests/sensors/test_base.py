@@ -56,19 +56,21 @@ def test_in_view_follows_the_mount():
     assert not short.in_view(section).any()                  # 6 m is beyond its range
 
 
-def test_a_registered_sensor_that_does_not_import_is_a_bug_not_bad_input(monkeypatch):
+def test_a_registered_sensor_that_does_not_import_is_a_bug_not_bad_input():
     import pytest
 
     import bumperlab.sensors as sensors
-    from bumperlab.errors import InputError
+    from bumperlab.registry import SENSORS
     from bumperlab.scenario import TofConfig
 
-    monkeypatch.setitem(sensors._REGISTRY, "tof", "bumperlab.sensors.no_such_module:TofCamera")
-    with pytest.raises(ModuleNotFoundError):
-        sensors.make_sensor("tof", TofConfig(kind="tof"))
-    monkeypatch.setitem(sensors._REGISTRY, "tof", "bumperlab.sensors.tof:NoSuchClass")
-    with pytest.raises(AttributeError):
-        sensors.make_sensor("tof", TofConfig(kind="tof"))
-    monkeypatch.delitem(sensors._REGISTRY, "tof")
-    with pytest.raises(InputError, match="unknown kind 'tof'"):
-        sensors.make_sensor("tof", TofConfig(kind="tof"))
+    with SENSORS.patched("tof", "bumperlab.sensors.no_such_module:TofCamera"):
+        with pytest.raises(ModuleNotFoundError):
+            sensors.make_sensor("tof", TofConfig(kind="tof"))
+    with SENSORS.patched("tof", "bumperlab.sensors.tof:NoSuchClass"):
+        with pytest.raises(AttributeError):
+            sensors.make_sensor("tof", TofConfig(kind="tof"))
+    # a kind the scenario takes but no sensor is registered for: bumperlab's bug
+    with SENSORS.patched("tof", None):
+        with pytest.raises(ValueError, match="unknown kind 'tof'"):
+            sensors.make_sensor("tof", TofConfig(kind="tof"))
+    assert type(sensors.make_sensor("tof", TofConfig(kind="tof"))).__name__ == "TofCamera"

@@ -67,9 +67,9 @@ def test_mount_keys_move_the_sensor():
     assert np.degrees(np.arcsin(-(T[:3, :3] @ [0, 0, 1])[2])) == pytest.approx(10.0)
 
 
-def test_an_unknown_sensor_kind_is_bad_input_naming_the_known_ones():
+def test_an_unknown_sensor_kind_is_a_value_error_naming_the_known_ones():
+    # the scenario refuses an unknown kind as bad input (exit 2); here it is misuse
     from types import SimpleNamespace
 
-    from bumperlab.errors import InputError
-    with pytest.raises(InputError, match=r"sensor 'x': unknown kind 'sonar' \(known: .*tof"):
+    with pytest.raises(ValueError, match=r"sensor 'x': unknown kind 'sonar' \(known: .*tof"):
         make_sensor("x", SimpleNamespace(kind="sonar"))

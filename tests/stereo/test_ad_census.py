@@ -1,13 +1,12 @@
-"""AD-Census codes (:func:`bumperlab.stereo.costs.ad_census_transform`): the
+"""AD-Census codes (:func:`bumperlab.stereo.census.ad_census_transform`): the
 Hamming distance of two codes is the census distance plus the grey-level step."""
 
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
-from bumperlab.stereo.costs import (AD_LEVELS, AD_STEP, ad_census_planes, ad_census_transform,
-                                    census_part, census_transform, kernel_features,
-                                    per_pixel_max, window_cost)
+from bumperlab.stereo.census import (AD_LEVELS, AD_STEP, ad_census_planes, ad_census_transform,
+                                     census_part, census_transform)
+from bumperlab.stereo.costs import kernel_features, per_pixel_max, window_cost
 
 
 def test_distance_is_census_plus_grey_steps():
@@ -41,7 +40,7 @@ def test_two_dark_bars_on_one_wall_differ_by_their_grey():
 def test_per_pixel_maximum_and_bad_pattern():
     assert per_pixel_max("ad-census", 5, "sparse") == 8 + AD_LEVELS
     assert per_pixel_max("census", 5, "full") == 24 and per_pixel_max("sad") == 255
-    with pytest.raises(InputError, match="8-bit census"):
+    with pytest.raises(ValueError, match="8-bit census"):
         ad_census_transform(np.zeros((8, 8), np.uint8), window=5, sparse=False)
 
 
@@ -62,5 +61,5 @@ def test_planes_hold_the_words_census_and_grey_level():
     np.testing.assert_array_equal(hamming(wa ^ wb), planes)
     np.testing.assert_array_equal(kernel_features(a, "ad-census", census_window=5,
                                                   census_pattern="sparse"), pa)
-    with pytest.raises(InputError, match="8-bit census"):
+    with pytest.raises(ValueError, match="8-bit census"):
         ad_census_planes(a, window=5, sparse=False)

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import INF_COST, LR_CHECK, OUT_OF_RANGE, UNIQUENESS
-from bumperlab.stereo.constraints import disparity_range, winner_takes_all
+from bumperlab.stereo.constraints import disparity_range
+from bumperlab.stereo.wta import winner_takes_all
 
 
 def test_disparity_range_of_the_bumper_defaults():
@@ -14,7 +14,7 @@ def test_disparity_range_of_the_bumper_defaults():
 
 @pytest.mark.parametrize("args", [(0.0, 0.2, 1, 10), (500.0, 0.2, 5, 2), (500.0, -1, 1, 10)])
 def test_disparity_range_refuses_bad_input(args):
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         disparity_range(*args)
 
 

@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 from bumperlab.stereo.constants import BORDER, INF_COST, NO_EDGE, ORIENTATION
-from bumperlab.stereo.costs import (column_dtype, cost_dtype, feature_distance, initial_reasons,
-                                    is_number, padded_slots, per_pixel_max, pixel_distance,
-                                    row_numbers)
+from bumperlab.stereo.bits import is_number, row_numbers
+from bumperlab.stereo.costs import (column_dtype, cost_dtype, feature_distance, per_pixel_max,
+                                    pixel_distance)
+from bumperlab.stereo.window import initial_reasons, padded_slots
 
 
 def test_pixel_distance_is_absolute_difference_or_hamming():

@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
-from bumperlab.stereo.constraints import winner_takes_all
-from bumperlab.stereo.costs import census_offsets, census_transform, match_rows, window_cost
+from bumperlab.stereo.census import census_offsets, census_transform
+from bumperlab.stereo.costs import window_cost
+from bumperlab.stereo.window import match_rows
+from bumperlab.stereo.wta import winner_takes_all
 
 
 def _census_reference(img, window, sparse):
@@ -34,7 +35,7 @@ def test_window_costs():
     assert window_cost(a, -a, "vnc") == pytest.approx(-1.0)
     assert window_cost(np.array([[0b1010]]), np.array([[0b0110]]), "census") == 2
     assert np.isnan(window_cost(a, np.ones((2, 2)), "vnc"))
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         window_cost(a, np.ones((3, 3)), "sad")
 
 

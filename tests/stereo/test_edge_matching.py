@@ -4,7 +4,6 @@ reference, its uniqueness candidates, the option split and the cost bound."""
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import NO_EDGE, ORIENTATION, UNIQUENESS
 from bumperlab.stereo.sparse_edge import (DEFAULTS, EdgeMap, edge_map, match_edges,
                                           max_window_cost, split_options, target_image)
@@ -64,7 +63,7 @@ def test_target_image_is_prepared_like_the_reference():
     np.testing.assert_array_equal(target_image(tgt), edge_map(tgt).image)
     assert target_image(tgt, smoothing_sigma=0.0) is tgt
     assert not np.array_equal(target_image(tgt), tgt)             # σ = 0.5 smooths
-    with pytest.raises(InputError, match="uint8"):
+    with pytest.raises(TypeError, match="uint8"):
         target_image(tgt.astype(float))
 
 
@@ -75,7 +74,7 @@ def test_split_options_fills_defaults_and_refuses_unknown_keys():
     assert match == {**{k: DEFAULTS[k] for k in match}, "block_size": 3}
     assert set(match) == {"block_size", "cost", "census_window", "census_pattern", "prefilter",
                           "uniqueness_ratio", "lr_tolerance", "subpixel"}
-    with pytest.raises(InputError, match="unknown option"):
+    with pytest.raises(ValueError, match="unknown option"):
         split_options({"blocksize": 3})
 
 

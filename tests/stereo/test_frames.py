@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.masked import check_match_options, features_for, working_view
 from bumperlab.stereo.pairs import (check_axis, check_pair, from_working, points_to_working,
                                     to_working)
-from bumperlab.stereo.preprocess import (mask_words, orientation_gate, pop_pixel,
-                                         sobel_gradients, structure_tensor, vertical_edge_weight)
+from bumperlab.stereo.bits import mask_words, pop_pixel
+from bumperlab.stereo.preprocess import (orientation_gate, sobel_gradients, structure_tensor,
+                                         vertical_edge_weight)
 from bumperlab.stereo.sparse_edge import DEFAULTS
 
 
@@ -53,7 +53,7 @@ def test_features_for_prefilters_along_the_search_axis():
     # without a prefilter: the image's own features, rotated
     census = features_for(img, axis="vertical", cost="census", census_window=3,
                           census_pattern="full", prefilter="none")
-    from bumperlab.stereo.costs import census_transform
+    from bumperlab.stereo.census import census_transform
     np.testing.assert_array_equal(census, to_working(census_transform(img, window=3),
                                                      "vertical"))
 
@@ -67,19 +67,19 @@ def test_check_match_options_names_the_bad_option(bad, message):
     good = {k: DEFAULTS[k] for k in ("block_size", "cost", "census_window", "census_pattern",
                                      "uniqueness_ratio", "lr_tolerance", "prefilter")}
     check_match_options("m", **good)
-    with pytest.raises(InputError, match=message):
+    with pytest.raises(ValueError, match=message):
         check_match_options("m", **{**good, **bad})
 
 
 def test_check_axis_and_check_pair_refuse_bad_input():
     check_axis("vertical")
-    with pytest.raises(InputError, match="axis"):
+    with pytest.raises(ValueError, match="axis"):
         check_axis("diagonal")
     a = np.zeros((4, 6), np.uint8)
     check_pair(a, a, "t")
-    with pytest.raises(InputError, match="different sizes, 6x4 and 5x4"):
+    with pytest.raises(ValueError, match="different sizes, 6x4 and 5x4"):
         check_pair(a, np.zeros((4, 5), np.uint8), "t")
-    with pytest.raises(InputError, match="target image must be a 2D uint8"):
+    with pytest.raises(TypeError, match="target image must be a 2D uint8"):
         check_pair(a, a.astype(np.float32), "t")
 
 

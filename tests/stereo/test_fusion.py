@@ -3,7 +3,6 @@ import math
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import FILTERED, ORIENTATION, SOURCE_LR, SOURCE_UL
 from bumperlab.stereo.fusion import fuse
 from bumperlab.stereo.methods import match_capture
@@ -114,5 +113,5 @@ def test_single_pair_values_need_a_valid_orientation():
 
 def test_fuse_needs_calibrated_maps():
     d = DisparityMap(np.ones((3, 3), np.float32), np.zeros((3, 3), np.uint8), "horizontal")
-    with pytest.raises(InputError, match="focal_px"):
+    with pytest.raises(ValueError, match="focal_px"):
         fuse(d, None)

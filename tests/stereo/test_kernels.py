@@ -15,12 +15,14 @@ import pytest
 
 from bumperlab.stereo.constants import (BORDER, INF_COST, LR_CHECK, NO_EDGE, ORIENTATION,
                                         OUT_OF_RANGE, UNIQUENESS)
-from bumperlab.stereo.costs import (ad_census_transform, census_transform, column_dtype,
-                                    kernel_features, match_rows, scratch, third_view_check)
+from bumperlab.stereo.census import ad_census_transform, census_transform
+from bumperlab.stereo.costs import column_dtype, kernel_features
+from bumperlab.stereo.third_view import third_view_check
+from bumperlab.stereo.window import match_rows, scratch
 from bumperlab.stereo.masked import match_masked
 from bumperlab.stereo.pairs import from_working, to_working
 from bumperlab.stereo.preprocess import smooth, sobel_gradients
-from bumperlab.stereo.sparse_edge import edge_map, pair_masks
+from bumperlab.stereo.edges import edge_map, pair_masks
 
 
 def _direct_costs(ref, tgt, dmin, D, r, cost):
@@ -303,12 +305,11 @@ def test_scratch_keeps_one_array_per_shape_when_shapes_alternate():
 
 
 def test_pair_masks_refuses_unknown_shapes_and_angles():
-    from bumperlab.errors import InputError
-
+    
     img = cv2.GaussianBlur(np.random.default_rng(1).integers(0, 256, (45, 64)).astype(np.uint8),
                            (0, 0), 1.5)
     em = edge_map(img, canny_low=40.0, canny_high=120.0)
-    with pytest.raises(InputError, match="dilation_shape"):
+    with pytest.raises(ValueError, match="dilation_shape"):
         pair_masks(em, math.pi / 6, dilation_shape="round")
-    with pytest.raises(InputError, match="gate angle"):
+    with pytest.raises(ValueError, match="gate angle"):
         pair_masks(em, math.pi / 3)

@@ -5,8 +5,13 @@ from bumperlab.errors import InputError
 from bumperlab.geometry import transform_points
 from bumperlab.scenario import StereoConfig, TrinocularConfig
 from bumperlab.sensors.base import StereoCapture
-from bumperlab.stereo.constants import METHOD_NAMES
+from bumperlab.registry import STEREO_METHODS
+from bumperlab.scenario.sensors import TrinocularConfig as _Trinocular
 from bumperlab.stereo.methods import METHODS, match_capture, options_from_config
+from bumperlab.stereo.registry import Method
+
+#: The built-in methods (a test may register more for a while).
+METHOD_NAMES = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc")
 from bumperlab.stereo.synthetic import Layer, planted_capture
 
 OPTIONS = dict(min_distance_m=0.5, max_distance_m=5.0)
@@ -21,8 +26,11 @@ def box_scene():
                            focal_px=100.0, baseline_m=0.2, noise=1.0, seed=4)
 
 
-def test_every_scenario_method_is_registered():
-    assert tuple(METHODS) == METHOD_NAMES
+def test_every_registered_method_loads_and_the_scenario_takes_its_name():
+    assert METHODS is STEREO_METHODS and tuple(METHODS)[:6] == METHOD_NAMES
+    for name in METHOD_NAMES:
+        assert isinstance(METHODS[name], Method)
+        assert _Trinocular(kind="trinocular", method=name).method == name
 
 
 @pytest.mark.parametrize("method", METHOD_NAMES)
@@ -60,18 +68,22 @@ def test_post_hook_is_called_and_timed(box_scene):
     assert seen == [res] and "post" in res.timing_ms
 
 
-def test_bad_requests_are_one_line_input_errors(box_scene):
+def test_misuse_of_the_api_raises_value_and_type_errors_not_input_errors(box_scene):
+    # a user's mistakes are caught where the scenario is read (InputError,
+    # exit 2); a bad call here is a caller's bug
     cap, _ = box_scene
-    with pytest.raises(InputError, match="unknown method"):
-        match_capture(cap, method="sgbm")
-    with pytest.raises(InputError, match="pairs"):
-        match_capture(cap, pairs="diagonal")
+    for call, error, match in [
+            (lambda: match_capture(cap, method="sgbm"), ValueError, "unknown stereo method"),
+            (lambda: match_capture(cap, pairs="diagonal"), ValueError, "pairs"),
+            (lambda: match_capture(cap, options={"blocksize": 3}), ValueError, "unknown option"),
+            (lambda: match_capture(cap.images, pairs="both"), TypeError, "StereoCapture")]:
+        with pytest.raises(error, match=match) as exc:
+            call()
+        assert not isinstance(exc.value, InputError)
     pair = StereoCapture({k: cap.images[k] for k in ("left", "right")}, cap.baseline_lr_m)
-    with pytest.raises(InputError, match="up"):
+    with pytest.raises(ValueError, match="up"):
         match_capture(pair, pairs="both")
     assert match_capture(pair, pairs="horizontal", options=OPTIONS).disparity_ul is None
-    with pytest.raises(InputError, match="unknown option"):
-        match_capture(cap, options={"blocksize": 3})
 
 
 def test_limit_depth_equals_numpys_mask_and_product():

@@ -20,7 +20,7 @@ def test_scale_halves_the_disparities():
     _, _, half = load_motorcycle(0.125)
     assert half.shape == (250, 370)
     assert np.nanmax(half) == pytest.approx(np.nanmax(full) / 2, rel=0.05)
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         load_motorcycle(0.5)
 
 
@@ -43,6 +43,7 @@ def test_poi_combination_has_fewer_false_matches_and_fewer_matches():
         assert both["matches"] < res[single]["matches"]
 
 
-def test_unknown_methods_are_refused():
-    with pytest.raises(InputError, match="unknown"):
+def test_unknown_methods_are_refused_as_the_users_input():
+    # the names come from the command line (--methods): bad input, exit 2
+    with pytest.raises(InputError, match="unknown method.*sgm.*one of sparse-edge, dense"):
         evaluate_motorcycle(methods=["sgm"])

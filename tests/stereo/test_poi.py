@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import NO_EDGE
 from bumperlab.stereo.poi import poi_match, poi_points, poi_stereo
 from bumperlab.stereo.synthetic import planted_pair
@@ -54,7 +53,7 @@ def test_ssd_vnc_keeps_only_agreeing_points():
 
 def test_refuses_points_outside_and_bad_costs():
     ref, tgt, _ = planted_pair((30, 40), 3, seed=1)
-    with pytest.raises(InputError, match="inside"):
+    with pytest.raises(ValueError, match="inside"):
         poi_match(ref, tgt, [[5, 45]], min_disparity=0, num_disparities=8)
-    with pytest.raises(InputError, match="cost"):
+    with pytest.raises(ValueError, match="cost"):
         poi_stereo(ref, tgt, cost="sad", min_disparity=0, num_disparities=8)

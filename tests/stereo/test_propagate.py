@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import NO_EDGE, UNIQUENESS
 from bumperlab.stereo.propagate import _undecided, propagate_along_edges
 from bumperlab.stereo.sparse_edge import sparse_edge
@@ -72,11 +71,11 @@ def test_the_vertical_pair_looks_along_rows():
 
 def test_bad_arguments_are_refused():
     disp, bits, cand = _column_edge()
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         propagate_along_edges(disp, bits, cand[:, :, :1], axis="horizontal")
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         propagate_along_edges(disp, bits, cand, axis="diagonal")
-    with pytest.raises(InputError):
+    with pytest.raises(TypeError):
         propagate_along_edges(disp.astype(np.float64), bits, cand, axis="horizontal")
 
 

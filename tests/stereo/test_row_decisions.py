@@ -5,11 +5,11 @@ with a window margin, and their work buffers."""
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import (INF_COST, LR_CHECK, OUT_OF_RANGE, UNIQUENESS,
                                         describe_invalid)
 from bumperlab.stereo.constraints import (check_range, decide_pixels, exclusion_window,
-                                          finish_row, is_unique, parabola_offset, row_workspace)
+                                          is_unique, parabola_offset)
+from bumperlab.stereo.wta import finish_row, row_workspace
 
 
 @pytest.mark.parametrize("c1, c2, ratio, unique", [
@@ -101,7 +101,7 @@ def test_exclusion_window_and_row_workspace():
 def test_check_range_limits():
     check_range(0, 512)
     for bad in ((-1, 16), (0, 0), (0, 513)):
-        with pytest.raises(InputError, match="disparity range"):
+        with pytest.raises(ValueError, match="disparity range"):
             check_range(*bad)
 
 

@@ -4,7 +4,6 @@ surface between edges of one depth, and the holes it must leave alone."""
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import SOURCE_FILL
 from bumperlab.stereo.methods import match_capture
 from bumperlab.stereo.span_fill import span_fill
@@ -131,11 +130,11 @@ def test_a_view_that_sees_another_grey_there_refutes_the_span():
 def test_bad_input_is_refused():
     rho = np.full((10, 10), np.nan, np.float32)
     img = np.zeros((10, 10), np.uint8)
-    with pytest.raises(InputError, match="right or the up"):
+    with pytest.raises(ValueError, match="right or the up"):
         span_fill(rho, img, focal_px=F)
-    with pytest.raises(InputError, match="same 2D shape"):
+    with pytest.raises(ValueError, match="same 2D shape"):
         span_fill(rho, np.zeros((5, 10), np.uint8), focal_px=F, right=img, baseline_lr_m=B)
-    with pytest.raises(InputError, match=">= 0"):
+    with pytest.raises(ValueError, match=">= 0"):
         span_fill(rho, img, focal_px=F, right=img, baseline_lr_m=B, span_fill_m=-1)
 
 

@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import BORDER, NO_EDGE
 from bumperlab.stereo.sparse_edge import DEFAULTS, edge_map, sparse_edge
 from bumperlab.stereo.synthetic import planted_pair
@@ -38,11 +37,11 @@ def test_only_edge_pixels_are_matched():
 
 def test_refuses_images_of_different_sizes_or_types():
     a = np.zeros((20, 30), np.uint8)
-    with pytest.raises(InputError, match="different sizes"):
+    with pytest.raises(ValueError, match="different sizes"):
         sparse_edge(a, np.zeros((20, 31), np.uint8), min_disparity=0, num_disparities=8)
-    with pytest.raises(InputError, match="uint8"):
+    with pytest.raises(TypeError, match="uint8"):
         sparse_edge(a, a.astype(np.float32), min_disparity=0, num_disparities=8)
-    with pytest.raises(InputError, match="unknown option"):
+    with pytest.raises(ValueError, match="unknown option"):
         sparse_edge(a, a, min_disparity=0, num_disparities=8, blocksize=3)
-    with pytest.raises(InputError, match="odd"):
+    with pytest.raises(ValueError, match="odd"):
         sparse_edge(a, a, min_disparity=0, num_disparities=8, block_size=4)

@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.geometry import PinholeCamera, sensor_mount_pose
 from bumperlab.stereo.triangulation import points_from_inverse_depth, triangulate
 
@@ -27,7 +26,7 @@ def test_planted_depth_comes_back_in_the_vehicle_frame():
 
 def test_refuses_a_map_of_another_size():
     cam = PinholeCamera.from_focal(64, 48, 50.0)
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         triangulate(np.ones((10, 10)), camera=cam, baseline_m=0.2, T_vehicle_camera=np.eye(4))
 
 
@@ -48,5 +47,5 @@ def test_triangulate_inverse_depth_places_planted_points_exactly():
                                rtol=1e-6)
     np.testing.assert_allclose(cloud.points, p_opt + [1.0, 2.0, 3.0], rtol=1e-6)
     np.testing.assert_allclose(cloud.origin, [1.0, 2.0, 3.0])
-    with pytest.raises(InputError, match="4x4"):
+    with pytest.raises(ValueError, match="4x4"):
         triangulate_inverse_depth(rho, camera=cam, T_vehicle_camera=np.eye(3))

@@ -1,8 +1,10 @@
 """The pieces every scenario model shares: the strict base, key types, limits.
 
-The allowed names of presets, textures, rig models and stereo methods, and
-the limits that bound what a stage can run (:data:`FLOOR_MARGIN_M`,
-:data:`MAX_RAYS_PER_CAST`, :data:`MAX_MOUNT_OFFSET_M`).
+The allowed names of presets, textures and rig models, the registry of
+stereo methods (:data:`STEREO_METHODS`, read when a scenario is validated,
+so a registered method is a valid ``method``), and the limits that bound
+what a stage can run (:data:`FLOOR_MARGIN_M`, :data:`MAX_RAYS_PER_CAST`,
+:data:`MAX_MOUNT_OFFSET_M`).
 """
 
 from __future__ import annotations
@@ -10,14 +12,15 @@ from __future__ import annotations
 from typing import Annotated
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic_core import PydanticCustomError
 
 from bumperlab.geometry import grid_side
+from bumperlab.registry import STEREO_METHODS, Registry
 
 PRESETS = ("corridor", "workshop", "basement", "open-hall")
 WALL_TEXTURES = ("brick", "gravel", "grass", "concrete", "plain", "none")
 FLOOR_TEXTURES = ("concrete", "tiles", "plain")
 RIG_MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none")
-STEREO_METHODS = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc")
 
 #: Points up to this height above the fitted floor are taken as floor and
 #: removed (:mod:`bumperlab.bumper.floor`), metres. Defined here, the lowest
@@ -31,6 +34,15 @@ FLOOR_MARGIN_M = 0.05
 #: a ray (the TOF's peak), so ~4 GB at this cap; 2**24 is also one ray per
 #: pixel of the largest image (4096 x 4096).
 MAX_RAYS_PER_CAST = 2**24
+
+#: The stereo matchers search from this distance, metres, to the nearest of
+#: interest (then keep what lies within ``max_distance_m``: a far wall outside
+#: the search would match a repeated structure inside it and land as a
+#: phantom obstacle; it halves the phantoms on the rendered workshop), and
+#: they search at most :data:`MAX_DISPARITIES` disparities. Defined here, below
+#: the stereo stage, because together they bound a stereo sensor's keys.
+SEARCH_MAX_DISTANCE_M = 100.0
+MAX_DISPARITIES = 512
 
 #: Most the sensor mounts may lie from the vehicle origin along x and y,
 #: metres: a sensor sits on the truck (``vehicle.width_m`` <= 10 m).
@@ -92,3 +104,35 @@ def _resolution(min_px: int):
 #: Farthest ``environment.drop_off_m``, metres: every preset's floor reaches
 #: beyond it (the workshop's ends at 12 m).
 DROP_OFF_MAX_M = 10.0
+
+
+def _one_of(names) -> str:
+    # pydantic's wording of a Literal's values, so the loader words both alike
+    quoted = [repr(n) for n in names]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
+def registered(registry: Registry):
+    """The type of a text key whose value must be a name of ``registry``.
+
+    The names are read when a value is validated, not when the model is
+    built: a name registered later (a plugin, a test) is valid too.
+
+    Parameters
+    ----------
+    registry : Registry
+        E.g. :data:`STEREO_METHODS`.
+
+    Returns
+    -------
+    type
+        ``str`` with a validator; a name not registered is a ``literal_error``
+        listing the registered ones.
+    """
+    def check(name: str) -> str:
+        if name not in registry:
+            raise PydanticCustomError("literal_error", "Input should be {expected}",
+                                      {"expected": _one_of(registry.names())})
+        return name
+
+    return Annotated[str, AfterValidator(check)]

@@ -6,14 +6,16 @@ sensor reads nothing that is not a key of its model.
 
 from __future__ import annotations
 
-from math import prod, radians
-from typing import Annotated, ClassVar, Literal, Union
+from math import ceil, floor, prod, radians
+from typing import Annotated, ClassVar, Literal, Union, get_args
 
 from pydantic import (AfterValidator, AliasChoices, BeforeValidator, Field, field_validator,
                       model_validator)
 
-from bumperlab.scenario.fields import (MAX_RAYS_PER_CAST, Baseline, MountOffset, SquareCount,
-                                       _Strict, _list_as_tuple, _odd, _resolution, _upto)
+from bumperlab.scenario.fields import (MAX_DISPARITIES, MAX_RAYS_PER_CAST,
+                                       SEARCH_MAX_DISTANCE_M, STEREO_METHODS, Baseline,
+                                       MountOffset, SquareCount, _Strict, _list_as_tuple, _odd,
+                                       _resolution, _upto, registered)
 
 # -- sensors: one model per kind; every model parameter may be overridden ----
 class _SensorBase(_Strict):
@@ -129,8 +131,7 @@ Miscalibrations = Annotated[tuple[Miscalibration, ...], BeforeValidator(_entry_l
 
 
 class _StereoOptions(_Strict):
-    method: Literal["sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc",
-                    "poi-ssd-vnc"] = "sparse-edge"
+    method: registered(STEREO_METHODS) = "sparse-edge"
     resolution: _resolution(32) = (640, 480)
     focal_px: _upto(20_000) = 500.0
     baseline_m: Baseline = 0.2
@@ -155,6 +156,36 @@ class _StereoOptions(_Strict):
                              f"{self.min_distance_m} and {self.max_distance_m})")
         return self
 
+    def _pair_baselines(self) -> dict[str, float]:
+        """The matched pairs' baselines, metres, by key (a pair: Left–Right only)."""
+        pairs = getattr(self, "pairs", "horizontal")
+        vertical = getattr(self, "vertical_baseline_m", None) or self.baseline_m
+        out = {"baseline_m": self.baseline_m} if pairs in ("both", "horizontal") else {}
+        if pairs in ("both", "vertical"):
+            out["vertical_baseline_m"] = vertical
+        return out
+
+    @model_validator(mode="after")
+    def _disparities_searchable(self):
+        # the range the matchers search, as bumperlab.stereo.methods.pair_ranges
+        # sets it: from the disparity at SEARCH_MAX_DISTANCE_M to that at
+        # min_distance_m; num_disparities, when given, replaces its count
+        if self.num_disparities is not None or not self.min_distance_m < self.max_distance_m:
+            return self
+        far = max(SEARCH_MAX_DISTANCE_M, self.max_distance_m)
+        for key, baseline in self._pair_baselines().items():
+            fb = self.focal_px * baseline
+            d_far = floor(fb / far)
+            n = ceil(fb / self.min_distance_m) - d_far + 1
+            if n > MAX_DISPARITIES:
+                nearest = ceil(fb / (MAX_DISPARITIES - 1 + d_far) * 1000) / 1000
+                raise ValueError(
+                    f"focal_px {self.focal_px:g} x {key} {baseline:g} m make {n} disparities "
+                    f"from {far:g} m to min_distance_m {self.min_distance_m:g} m, more than "
+                    f"the {MAX_DISPARITIES} the matchers search; raise min_distance_m to at "
+                    f"least {nearest:g}, lower focal_px or {key}, or set num_disparities")
+        return self
+
 
 class TrinocularConfig(_StereoOptions, _SensorBase):
     """A ``kind: trinocular`` sensor entry
@@ -169,7 +200,7 @@ class TrinocularConfig(_StereoOptions, _SensorBase):
         Frames per second and exposure-to-decision latency, seconds, for the
         bumper's reaction time; None = the kind's nominal.
     method : str
-        Stereo method (:data:`STEREO_METHODS`).
+        Stereo method, a name of :data:`~bumperlab.registry.STEREO_METHODS`.
     resolution : (int, int)
         (width, height), pixels; ``focal_px`` pixels; ``baseline_m`` and
         ``vertical_baseline_m`` (None = ``baseline_m``) metres.
@@ -374,4 +405,7 @@ SensorConfig = Annotated[
     Union[TrinocularConfig, StereoConfig, KinectConfig, TofConfig, Lidar2dConfig],
     Field(discriminator="kind"),
 ]
-SENSOR_KINDS = ("trinocular", "stereo", "kinect", "tof", "lidar2d")
+#: The kinds, as each model's ``kind`` spells them (the sensor classes are
+#: registered under the same names in :data:`bumperlab.registry.SENSORS`).
+SENSOR_KINDS = tuple(get_args(model.model_fields["kind"].annotation)[0]
+                     for model in get_args(get_args(SensorConfig)[0]))

@@ -1,4 +1,4 @@
-"""Named constants of the stereo package: invalid-pixel reasons, sources, names.
+"""Named constants of the stereo package: invalid-pixel reasons, sources, pairs.
 
 Every :class:`~bumperlab.stereo.types.DisparityMap` carries an ``invalid``
 (h, w) uint8 array whose bits say *why* a pixel has no disparity, so an
@@ -31,7 +31,8 @@ LOW_TEXTURE = 32
 #: left to the other pair.
 ORIENTATION = 64
 #: Dropped by a post filter: the row/column mode filter, or SSD and VNC
-#: disagreeing in ``poi-ssd-vnc``.
+#: disagreeing in ``poi-ssd-vnc``; or no value from a matcher that gives no
+#: reason (:func:`~bumperlab.stereo.registry.per_pair`).
 FILTERED = 128
 
 #: Bit name of every reason, in bit order.
@@ -57,9 +58,6 @@ AXES = ("horizontal", "vertical")
 
 #: Which pairs of a trinocular capture to use (the scenario's ``pairs``).
 PAIRS = ("both", "horizontal", "vertical")
-
-#: Stereo method names as the scenario file spells them.
-METHOD_NAMES = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc")
 
 #: "No candidate" in int32 cost rows (int16 rows use 32767); below 2**22 so a
 #: cost packs with its disparity index into one int32 WTA key.

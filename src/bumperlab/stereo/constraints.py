@@ -2,10 +2,12 @@
 consistency, and the sub-pixel parabola.
 
 One implementation serves every method: :func:`decide_pixels` applies them
-to one row of costs. The window kernel (:mod:`~bumperlab.stereo.costs`, for
+to one row of costs. The window kernel (:mod:`~bumperlab.stereo.window`, for
 dense and sparse-edge) calls it after building the row; the POI matcher calls
-:func:`finish_row` (best costs, then :func:`decide_pixels`) one row at a time,
-and :func:`winner_takes_all` runs that over any (h, w, D) cost volume.
+:func:`~bumperlab.stereo.wta.finish_row` (best costs, then
+:func:`decide_pixels`) one row at a time, and
+:func:`~bumperlab.stereo.wta.winner_takes_all` runs that over any (h, w, D)
+cost volume.
 
 Conventions
 -----------
@@ -47,12 +49,12 @@ import math
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
-from bumperlab.stereo.constants import INF_COST, LR_CHECK, OUT_OF_RANGE, UNIQUENESS
+from bumperlab.scenario.fields import MAX_DISPARITIES
+from bumperlab.stereo.constants import LR_CHECK, OUT_OF_RANGE, UNIQUENESS
 
-#: Most disparities one search may cover (the WTA's index fits 9 bits).
-KEY_SHIFT = 9
-MAX_DISPARITIES = 1 << KEY_SHIFT
+#: Most disparities one search may cover (the scenario's limit; the WTA's
+#: index fits :data:`KEY_SHIFT` bits).
+KEY_SHIFT = MAX_DISPARITIES.bit_length() - 1
 
 
 def disparity_range(focal_px: float, baseline_m: float, min_distance_m: float = 1.0,
@@ -88,10 +90,10 @@ def disparity_range(focal_px: float, baseline_m: float, min_distance_m: float = 
     (10, 96)
     """
     if not (focal_px > 0 and baseline_m > 0):
-        raise InputError(f"disparity_range: focal_px and baseline_m must be > 0, got "
+        raise ValueError(f"disparity_range: focal_px and baseline_m must be > 0, got "
                          f"{focal_px}, {baseline_m}")
     if not (0 < min_distance_m < max_distance_m):
-        raise InputError(f"disparity_range: need 0 < min_distance_m < max_distance_m, got "
+        raise ValueError(f"disparity_range: need 0 < min_distance_m < max_distance_m, got "
                          f"{min_distance_m}, {max_distance_m}")
     fb = focal_px * baseline_m
     d_min = int(math.floor(fb / max_distance_m))
@@ -102,7 +104,7 @@ def disparity_range(focal_px: float, baseline_m: float, min_distance_m: float = 
 
 
 def check_range(min_disparity: int, num_disparities: int) -> None:
-    """Raise InputError for a disparity range no kernel can search.
+    """Raise ValueError for a disparity range no kernel can search.
 
     Parameters
     ----------
@@ -113,11 +115,11 @@ def check_range(min_disparity: int, num_disparities: int) -> None:
 
     Raises
     ------
-    InputError
+    ValueError
         Either value out of range.
     """
     if int(min_disparity) < 0 or not 1 <= int(num_disparities) <= MAX_DISPARITIES:
-        raise InputError(f"disparity range: need min_disparity >= 0 and 1 <= num_disparities "
+        raise ValueError(f"disparity range: need min_disparity >= 0 and 1 <= num_disparities "
                          f"<= {MAX_DISPARITIES}, got {min_disparity}, {num_disparities}")
 
 
@@ -192,36 +194,6 @@ def exclusion_window(slots: int, dtype, inf: int) -> np.ndarray:
     return excl
 
 
-def row_workspace(D: int, dtype, inf: int, width: int):
-    """The buffers :func:`finish_row` works in.
-
-    Parameters
-    ----------
-    D : int
-        Disparities of the cost rows.
-    dtype : numpy dtype
-        The costs' type.
-    inf : int
-        Its "no candidate" cost (unused: the buffers are filled by the
-        kernels; kept so every caller passes one signature).
-    width : int
-        Pixels per row, ``w``.
-
-    Returns
-    -------
-    kidx : (D,) int16
-        ``D − 1 … 0``: the disparity index of each slot.
-    scratch : (D,) int16
-        Uninitialised work space.
-    rbest : (w + D,) ``dtype``
-        Uninitialised: each target slot's best cost.
-    best : (w,) ``dtype``
-        Uninitialised: each pixel's best cost.
-    """
-    kidx = np.arange(D - 1, -1, -1).astype(np.int16)
-    return kidx, np.empty(D, np.int16), np.empty(width + D, dtype), np.empty(width, dtype)
-
-
 @njit(cache=True)
 def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, subpixel, inf, kidx,
                   excl, rbest, best, out_disp, out_bits, out_alt):
@@ -230,7 +202,7 @@ def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, su
     Parameters
     ----------
     C : (w, Dc) uint8, int16 or int32
-        The row's costs as in :func:`finish_row` (``Dc >= D`` columns).
+        The row's costs as in :func:`~bumperlab.stereo.wta.finish_row` (``Dc >= D`` columns).
     computed : (w,) bool
         The evaluated pixels (the left–right check's candidates).
     xs : (>= n,) uint64
@@ -238,15 +210,15 @@ def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, su
     D : int
         Disparities searched (slots ``0 … D − 1``).
     dmin, margin
-        As in :func:`finish_row`.
+        As in :func:`~bumperlab.stereo.wta.finish_row`.
     masked : bool
         The row was built by the window kernel: every slot that is no
         candidate (target outside the image, padding ``j >= D``) holds
         ``inf``, so the reductions run over all ``Dc`` slots (a multiple of
         the vector width: no remainder loop). Else over the existing slots
-        ``j0 … D − 1`` of each pixel, as :func:`finish_row` builds them.
+        ``j0 … D − 1`` of each pixel, as :func:`~bumperlab.stereo.wta.finish_row` builds them.
     ratio, lr_tol, subpixel, inf
-        As in :func:`finish_row`.
+        As in :func:`~bumperlab.stereo.wta.finish_row`.
     kidx : (>= Dc,) int16
         ``kidx[j] = D − 1 − j`` (the disparity index of slot j) for j < D.
     excl : (2·Dc + 1,) the costs' type
@@ -257,7 +229,7 @@ def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, su
     best : (w,)
         Each evaluated pixel's best cost C1 (pass 1).
     out_disp, out_bits
-        As in :func:`finish_row`.
+        As in :func:`~bumperlab.stereo.wta.finish_row`.
     out_alt : (w, 2) float32, or (0, 2) for none
         For a pixel rejected by uniqueness: its two candidates, the winner's
         disparity and the best one outside ±1 of it, sub-pixel refined like
@@ -387,7 +359,7 @@ def refined_disparity(cm, c0, cp, k, j0, D, dmin, subpixel, inf):
     Notes
     -----
     ``c0`` is the cost of slot ``j = D − 1 − k`` (costs as in
-    :func:`finish_row`, slots from ``j0``), ``cm`` and ``cp`` those of slots
+    :func:`~bumperlab.stereo.wta.finish_row`, slots from ``j0``), ``cm`` and ``cp`` those of slots
     ``j + 1`` (disparity k − 1) and ``j − 1`` (k + 1), read clamped to the
     slots ``0 … D − 1``: they are used only when both exist (``j0 < j < D −
     1``) and hold a candidate (< ``inf``). The costs are passed rather than
@@ -399,146 +371,3 @@ def refined_disparity(cm, c0, cp, k, j0, D, dmin, subpixel, inf):
     if subpixel and j > j0 and j < D - 1 and cm < inf and cp < inf:
         d += parabola_offset(cm, c0, cp)
     return d
-
-
-@njit(cache=True)
-def finish_row(C, computed, dmin, margin, ratio, lr_tol, subpixel, inf, kidx, scratch, rbest,
-               best, out_disp, out_bits):
-    """WTA + uniqueness + left–right check + sub-pixel on one row of costs.
-
-    The entry point of the matchers that build a whole cost row themselves
-    (POI, :func:`winner_takes_all`); the window kernel of
-    :mod:`~bumperlab.stereo.costs` does pass 1 below fused with its window
-    sums and then calls :func:`decide_pixels`, the one implementation of the
-    constraints.
-
-    Parameters
-    ----------
-    C : (w, D) uint8, int16 or int32
-        Costs of the row in *descending* disparity order: ``C[x, j]`` is the
-        cost at disparity index ``k = D − 1 − j`` (d = dmin + k), whose target
-        pixel is ``xt = x − dmin − D + 1 + j``; so a target row and a target
-        pixel's candidates are both contiguous. Only rows ``x`` with
-        ``computed[x]`` are read, and only slots whose target pixel is at
-        least ``margin`` inside the image (``xt >= margin``).
-    computed : (w,) bool
-        Reference pixels whose costs were evaluated.
-    dmin : int
-    margin : int
-        Window radius: candidates with ``xt < margin`` do not exist.
-    ratio : float
-        Uniqueness ratio (fraction).
-    lr_tol : int
-        Left–right tolerance in pixels; < 0 disables the check.
-    subpixel : bool
-    inf : int
-        The "no candidate" cost of ``C``'s type (entries >= inf are none).
-    kidx, scratch, rbest, best
-        Work space from :func:`row_workspace`.
-    out_disp : (w,) float32
-        Receives the disparity of accepted pixels (left untouched elsewhere).
-    out_bits : (w,) uint8
-        Receives the reason bits of rejected pixels (OR-ed in).
-
-    Notes
-    -----
-    The loops run from 0 with offset indices and avoid per-pixel views, the
-    form in which numba's LLVM vectorises them.
-    """
-    w = C.shape[0]
-    D = C.shape[1]
-    top = dmin + D - 1 + margin  # slot j exists when j >= top - x
-    # pass 1, per evaluated pixel: its best cost C1 and (for the left-right
-    # check) the best cost of every target pixel, a scatter-min along the
-    # pixel's diagonal (rbest[x + j] is target pixel x − dmin − D + 1 + j)
-    if lr_tol >= 0:
-        rbest[:] = inf
-    for x in range(w):
-        if not computed[x]:
-            continue
-        j0 = max(0, top - x)
-        c = C[x, min(j0, D - 1)]
-        if lr_tol >= 0:
-            for t in range(D - j0):
-                v = C[x, j0 + t]
-                c = min(c, v)
-                rbest[x + j0 + t] = min(rbest[x + j0 + t], v)
-        else:
-            for t in range(D - j0):
-                c = min(c, C[x, j0 + t])
-        best[x] = c
-    # pass 2 on the list of evaluated pixels
-    xs = np.empty(w, np.uint64)
-    n = 0
-    for x in range(w):
-        xs[n] = x
-        n += computed[x]
-    excl = np.zeros(2 * D + 1, C.dtype)
-    excl[D - 1:D + 2] = inf
-    decide_pixels(C, computed, xs, n, D, dmin, margin, False, ratio, lr_tol, subpixel, inf, kidx,
-                  excl, rbest, best, out_disp, out_bits, np.empty((0, 2), np.float32))
-
-
-@njit(cache=True)
-def _wta_volume(volume, evaluated, dmin, ratio, lr_tol, subpixel, inf, kidx, scratch, rbest,
-                best, out_disp, out_bits):
-    for y in range(volume.shape[0]):
-        finish_row(volume[y], evaluated[y], dmin, 0, ratio, lr_tol, subpixel, inf, kidx, scratch,
-                   rbest, best, out_disp[y], out_bits[y])
-
-
-def winner_takes_all(cost_volume: np.ndarray, *, min_disparity: int = 0,
-                     uniqueness_ratio: float = 0.0, lr_tolerance: int = 1,
-                     subpixel: bool = True, evaluated: np.ndarray | None = None
-                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Disparities from a full cost volume with the constraints of this module.
-
-    Parameters
-    ----------
-    cost_volume : (h, w, D) integer
-        ``cost_volume[y, x, k]`` is the cost of reference pixel (y, x) at
-        disparity ``min_disparity + k`` (match at x − d), >= 0; values
-        >= 2**22 − 1 (``INF_COST``) mean "no candidate". D <= 512.
-    min_disparity : int
-    uniqueness_ratio : float
-        Reject when (C2 − C1)/C1 < this (a fraction).
-    lr_tolerance : int
-        Left–right check tolerance, px; < 0 disables it.
-    subpixel : bool
-    evaluated : (h, w) bool, optional
-        Pixels whose costs are meaningful (default all).
-
-    Returns
-    -------
-    disparity : (h, w) float32
-        ``nan`` where rejected or not evaluated.
-    invalid : (h, w) uint8
-        Reason bits of the rejected pixels (0 for unevaluated ones).
-
-    Examples
-    --------
-    >>> vol = np.full((1, 8, 4), 50, np.int32)
-    >>> vol[0, 5:, 2] = 1                     # pixels 5..7 match best at d = 2
-    >>> d, bits = winner_takes_all(vol, lr_tolerance=-1, subpixel=False)
-    >>> d[0, 5:].tolist()
-    [2.0, 2.0, 2.0]
-    """
-    v = np.asarray(cost_volume)
-    if v.ndim != 3 or v.shape[2] < 1:
-        raise InputError(f"winner_takes_all: cost_volume must be (h, w, D), got {v.shape}")
-    check_range(min_disparity, v.shape[2])
-    if not np.issubdtype(v.dtype, np.integer):
-        raise InputError(f"winner_takes_all: costs must be integers, got {v.dtype}")
-    v = np.clip(v, 0, INF_COST).astype(np.int32)
-    ev = (np.ones(v.shape[:2], bool) if evaluated is None
-          else np.ascontiguousarray(evaluated, dtype=bool))
-    if ev.shape != v.shape[:2]:
-        raise InputError(f"winner_takes_all: evaluated must be {v.shape[:2]}, got {ev.shape}")
-    disp = np.full(v.shape[:2], np.nan, np.float32)
-    bits = np.zeros(v.shape[:2], np.uint8)
-    D = v.shape[2]
-    work = row_workspace(D, np.int32, INF_COST, v.shape[1])
-    _wta_volume(np.ascontiguousarray(v[:, :, ::-1]), ev, int(min_disparity),
-                float(uniqueness_ratio), int(lr_tolerance), bool(subpixel), INF_COST, *work,
-                disp, bits)
-    return disp, bits

@@ -2,7 +2,7 @@
 
 SAD over a square window at every pixel, for the Left–Right and the Up–Left
 pairs, with the epipolar range, uniqueness and mutual (left–right)
-constraints: the window kernel of :mod:`~bumperlab.stereo.costs` with every
+constraints: the window kernel of :mod:`~bumperlab.stereo.window` with every
 pixel in the mask, so the window costs come from running sums (O(1) per pixel
 and disparity whatever the window).
 
@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.masked import check_match_options, features_for, match_masked
 from bumperlab.stereo.pairs import check_pair
+from bumperlab.stereo.registry import Method
 from bumperlab.stereo.types import DisparityMap, PairSet
 
 #: Defaults of :func:`dense_sad`.
@@ -41,7 +41,7 @@ DEFAULTS = dict(block_size=11, cost="sad", census_window=5, census_pattern="full
 def _options(options: dict, name: str = "dense") -> dict:
     unknown = set(options) - set(DEFAULTS)
     if unknown:
-        raise InputError(f"{name}: unknown option(s) {', '.join(sorted(unknown))}; "
+        raise ValueError(f"{name}: unknown option(s) {', '.join(sorted(unknown))}; "
                          f"known: {', '.join(DEFAULTS)}")
     full = {**DEFAULTS, **options}
     check_match_options(name, **full)
@@ -117,3 +117,7 @@ def dense_views(left: np.ndarray, pairs: PairSet, **options):
                               ref_features=features_for(left, axis=p.axis, **feat), **o)
             for p in pairs.each()}
     return maps.get("right"), maps.get("up"), None
+
+
+#: The method registered as ``dense`` (:data:`bumperlab.registry.STEREO_METHODS`).
+METHOD = Method(dense_views, DEFAULTS)

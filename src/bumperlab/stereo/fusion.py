@@ -33,8 +33,7 @@ import math
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
-from bumperlab.stereo.costs import is_number, row_numbers
+from bumperlab.stereo.bits import is_number, row_numbers
 from bumperlab.stereo.constants import FILTERED, ORIENTATION, SOURCE_LR, SOURCE_UL
 from bumperlab.stereo.preprocess import sobel_gradients, vertical_edge_weight
 from bumperlab.stereo.types import DisparityMap, FusedDepth
@@ -135,15 +134,15 @@ def fuse(lr: DisparityMap | None, ul: DisparityMap | None, *, left: np.ndarray |
     """
     maps = [m for m in (lr, ul) if m is not None]
     if not maps:
-        raise InputError("fuse: needs at least one disparity map")
+        raise ValueError("fuse: needs at least one disparity map")
     shape = maps[0].shape
     for m in maps:
         if m.shape != shape:
-            raise InputError(f"fuse: maps of different sizes, {lr.shape} and {ul.shape}")
+            raise ValueError(f"fuse: maps of different sizes, {lr.shape} and {ul.shape}")
         if not m.focal_px or not m.baseline_m:
-            raise InputError("fuse: every map needs focal_px and baseline_m (for inverse depth)")
+            raise ValueError("fuse: every map needs focal_px and baseline_m (for inverse depth)")
     if not 0 <= min_edge_angle <= math.pi / 4:
-        raise InputError(f"fuse: min_edge_angle must be in [0, π/4] radians, got {min_edge_angle}")
+        raise ValueError(f"fuse: min_edge_angle must be in [0, π/4] radians, got {min_edge_angle}")
     if lr is None or ul is None:
         m = maps[0]
         rho = m.inverse_depth()
@@ -151,7 +150,7 @@ def fuse(lr: DisparityMap | None, ul: DisparityMap | None, *, left: np.ndarray |
         return FusedDepth(rho, src, np.zeros(shape, np.uint8))
     if gradients is None:
         if left is None or left.shape != shape:
-            raise InputError("fuse: give the Left image (or its gradients) for the orientation")
+            raise ValueError("fuse: give the Left image (or its gradients) for the orientation")
         gradients = sobel_gradients(left)
     gx, gy = gradients
     rho = np.full(shape, np.nan, np.float32)

@@ -2,7 +2,7 @@
 
 Shared by sparse edge stereo (the mask = the dilated edges) and dense SAD
 (the mask = every pixel): features in the working frame of the pair's axis,
-the running-sum kernel of :mod:`~bumperlab.stereo.costs`, and the result back
+the running-sum kernel of :mod:`~bumperlab.stereo.window`, and the result back
 on the Left image grid as a :class:`~bumperlab.stereo.types.DisparityMap`.
 """
 
@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constraints import check_range
-from bumperlab.stereo.costs import (CENSUS_PATTERNS, KERNEL_COSTS, initial_reasons,
-                                    kernel_features, match_rows)
+from bumperlab.stereo.census import CENSUS_PATTERNS
+from bumperlab.stereo.costs import KERNEL_COSTS, kernel_features
+from bumperlab.stereo.window import initial_reasons, match_rows
 from bumperlab.stereo.pairs import check_axis, check_pair, to_working
 from bumperlab.stereo.preprocess import PREFILTERS
 from bumperlab.stereo.preprocess import prefilter as apply_prefilter
@@ -24,7 +24,7 @@ def check_match_options(name: str, *, block_size: int, cost: str, census_window:
                         census_pattern: str,
                         uniqueness_ratio: float, lr_tolerance: int, prefilter: str = "none",
                         **_) -> None:
-    """Raise InputError for options no window kernel accepts.
+    """Raise ValueError for options no window kernel accepts.
 
     Parameters
     ----------
@@ -37,7 +37,7 @@ def check_match_options(name: str, *, block_size: int, cost: str, census_window:
     census_window : int
         Must be 3 or 5.
     census_pattern : str
-        Must be one of :data:`~bumperlab.stereo.costs.CENSUS_PATTERNS`.
+        Must be one of :data:`~bumperlab.stereo.census.CENSUS_PATTERNS`.
     uniqueness_ratio : float
         Must be >= 0 (a fraction).
     lr_tolerance : int
@@ -49,24 +49,24 @@ def check_match_options(name: str, *, block_size: int, cost: str, census_window:
 
     Raises
     ------
-    InputError
+    ValueError
         The first option out of range.
     """
     if not isinstance(block_size, (int, np.integer)) or block_size < 1 or block_size % 2 == 0:
-        raise InputError(f"{name}: block_size must be odd and >= 1, got {block_size}")
+        raise ValueError(f"{name}: block_size must be odd and >= 1, got {block_size}")
     if cost not in KERNEL_COSTS:
-        raise InputError(f"{name}: cost must be one of {', '.join(KERNEL_COSTS)}, got {cost!r}")
+        raise ValueError(f"{name}: cost must be one of {', '.join(KERNEL_COSTS)}, got {cost!r}")
     if census_window not in (3, 5):
-        raise InputError(f"{name}: census_window must be 3 or 5, got {census_window}")
+        raise ValueError(f"{name}: census_window must be 3 or 5, got {census_window}")
     if census_pattern not in CENSUS_PATTERNS:
-        raise InputError(f"{name}: census_pattern must be one of {', '.join(CENSUS_PATTERNS)}, "
+        raise ValueError(f"{name}: census_pattern must be one of {', '.join(CENSUS_PATTERNS)}, "
                          f"got {census_pattern!r}")
     if uniqueness_ratio < 0:
-        raise InputError(f"{name}: uniqueness_ratio must be >= 0, got {uniqueness_ratio}")
+        raise ValueError(f"{name}: uniqueness_ratio must be >= 0, got {uniqueness_ratio}")
     if int(lr_tolerance) != lr_tolerance:
-        raise InputError(f"{name}: lr_tolerance must be an integer, got {lr_tolerance}")
+        raise ValueError(f"{name}: lr_tolerance must be an integer, got {lr_tolerance}")
     if prefilter not in PREFILTERS:
-        raise InputError(f"{name}: prefilter must be one of {', '.join(PREFILTERS)}, got "
+        raise ValueError(f"{name}: prefilter must be one of {', '.join(PREFILTERS)}, got "
                          f"{prefilter!r}")
 
 
@@ -125,7 +125,7 @@ def match_masked(ref: np.ndarray, tgt: np.ndarray, mask: np.ndarray, *, axis: st
         :func:`features_for` results to reuse (e.g. Left's census for both pairs).
     edge_mask : (h, w) bool, optional
         Superset of ``mask`` whose other pixels are marked ``ORIENTATION``
-        (:func:`bumperlab.stereo.costs.match_rows`).
+        (:func:`bumperlab.stereo.window.match_rows`).
     candidates : bool
         Keep the two candidate disparities of the pixels rejected by
         uniqueness (``DisparityMap.candidates``).
@@ -140,7 +140,7 @@ def match_masked(ref: np.ndarray, tgt: np.ndarray, mask: np.ndarray, *, axis: st
     check_pair(ref, tgt, "stereo")
     check_range(min_disparity, num_disparities)
     if mask.shape != ref.shape:
-        raise InputError(f"stereo: mask of size {mask.shape[::-1]} for images of "
+        raise ValueError(f"stereo: mask of size {mask.shape[::-1]} for images of "
                          f"{ref.shape[::-1]}")
     opts = dict(cost=cost, census_window=census_window, census_pattern=census_pattern,
                 prefilter=prefilter)

@@ -1,10 +1,12 @@
 """One interface to every stereo method: a capture in, a :class:`StereoResult` out.
 
-:func:`match_capture` runs a method (registered under the scenario's names,
-:data:`METHODS`) on the Left–Right and/or Up–Left pairs of a
-:class:`~bumperlab.sensors.base.StereoCapture`, fuses the two maps
-(:mod:`~bumperlab.stereo.fusion`) and triangulates the result into the
-vehicle frame (:mod:`~bumperlab.stereo.triangulation`).
+:func:`match_capture` runs a registered method (:data:`METHODS`, the names of
+:data:`bumperlab.registry.STEREO_METHODS`) on the Left–Right and/or Up–Left
+pairs of a :class:`~bumperlab.sensors.base.StereoCapture`, fuses the two maps
+(:mod:`~bumperlab.stereo.fusion`), applies the method's steps after fusion
+(:func:`refine_fused`) and triangulates the result into the vehicle frame
+(:mod:`~bumperlab.stereo.triangulation`). :func:`match_pair` runs a method on
+one rectified pair (the stereo-eval datasets).
 
 Options
 -------
@@ -14,88 +16,38 @@ method's default), and ``min_distance_m`` / ``max_distance_m``, the
 distances of interest that set each pair's disparity range
 (:func:`~bumperlab.stereo.constraints.disparity_range`; ``num_disparities``,
 when given, replaces the range's count). Method-specific options go in
-``options`` (see each module's ``DEFAULTS``).
+``options`` (see each method's ``defaults``).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from functools import partial
 from typing import Callable
 
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
+from bumperlab.registry import STEREO_METHODS
+from bumperlab.scenario.fields import SEARCH_MAX_DISTANCE_M as _SEARCH_MAX_DISTANCE_M
 from bumperlab.sensors.base import StereoCapture
-from bumperlab.stereo.dense import DEFAULTS as DENSE_DEFAULTS
-from bumperlab.stereo.dense import dense_views
-from bumperlab.stereo.poi import DEFAULTS as POI_DEFAULTS
-from bumperlab.stereo.poi import poi_views
-from bumperlab.stereo.rowcol import rowcol_views
-from bumperlab.stereo.sparse_edge import DEFAULTS as SPARSE_DEFAULTS
-from bumperlab.stereo.sparse_edge import sparse_edge_views
 from bumperlab.stereo.constants import PAIRS, SOURCE_FILL
 from bumperlab.stereo.constraints import disparity_range
-from bumperlab.stereo.fusion import MIN_SUPPORT, fuse, support_filter
+from bumperlab.stereo.fusion import fuse, support_filter
+from bumperlab.stereo.registry import Method, get_method
 from bumperlab.stereo.span_fill import DEFAULTS as FILL_DEFAULTS
 from bumperlab.stereo.span_fill import merge_fill, span_fill
 from bumperlab.stereo.triangulation import triangulate_inverse_depth
 from bumperlab.stereo.types import FusedDepth, PairSet, StereoResult
 
+#: name → :class:`~bumperlab.stereo.registry.Method`: the registry of
+#: stereo methods (:data:`bumperlab.registry.STEREO_METHODS`), loaded on use.
+METHODS = STEREO_METHODS
+
 #: Distances of interest when neither config nor options give them, metres.
 DEFAULT_DISTANCES_M = (1.0, 10.0)
-#: The matchers search out to this distance, then keep the distances of
-#: interest: a wall beyond ``max_distance_m`` whose true disparity lies outside
-#: the search would otherwise match a repeated structure inside it and land as
-#: a phantom obstacle (it halves the phantoms on the rendered workshop).
-SEARCH_MAX_DISTANCE_M = 100.0
-
-
-@dataclass(frozen=True)
-class Method:
-    """A registered stereo method.
-
-    Attributes
-    ----------
-    name : str
-        The scenario's name.
-    views : callable
-        ``views(left, pairs: PairSet, **options) -> (d_lr, d_ul, gradients)``.
-    defaults : dict
-        The method's own options and defaults.
-    gated : bool
-        ``views`` takes ``min_edge_angle`` (the orientation gate of
-        sparse-edge, which must agree with fusion's).
-    min_support : int
-        Default of the ``min_support`` option: fused pixels with fewer
-        pixels of about their depth around them are dropped
-        (:func:`~bumperlab.stereo.fusion.support_filter`; 0 = off).
-    span_fill_m : float
-        Default of the ``span_fill_m`` option: untextured spans up to this
-        long between edges of one depth are filled
-        (:func:`~bumperlab.stereo.span_fill.span_fill`; 0 = off).
-    """
-
-    name: str
-    views: Callable
-    defaults: dict
-    gated: bool = False
-    min_support: int = 0
-    span_fill_m: float = 0.0
-
-
-#: name → Method, the names of the scenario file (``sensors[].method``).
-METHODS = {
-    "sparse-edge": Method("sparse-edge", sparse_edge_views, SPARSE_DEFAULTS, gated=True,
-                          min_support=MIN_SUPPORT, span_fill_m=FILL_DEFAULTS["span_fill_m"]),
-    "dense": Method("dense", dense_views, DENSE_DEFAULTS),
-    "dense-rowcol": Method("dense-rowcol", rowcol_views, {**DENSE_DEFAULTS, "tolerance": 1.0}),
-    "poi-ssd": Method("poi-ssd", partial(poi_views, cost="ssd"), POI_DEFAULTS),
-    "poi-vnc": Method("poi-vnc", partial(poi_views, cost="vnc"), POI_DEFAULTS),
-    "poi-ssd-vnc": Method("poi-ssd-vnc", partial(poi_views, cost="ssd-vnc"), POI_DEFAULTS),
-}
+#: The matchers search out to this distance, metres, then keep the distances
+#: of interest (:data:`bumperlab.scenario.fields.SEARCH_MAX_DISTANCE_M`).
+SEARCH_MAX_DISTANCE_M = _SEARCH_MAX_DISTANCE_M
 
 
 def options_from_config(config) -> dict:
@@ -188,10 +140,11 @@ def limit_depth(rho, min_rho, fb, disparity):
 
 
 def _check_capture(capture: StereoCapture, pairs: str) -> None:
+    # API misuse, not a user's input: the scenario and the sensors make captures
     if not isinstance(capture, StereoCapture):
-        raise InputError(f"match_capture: expected a StereoCapture, got {type(capture).__name__}")
+        raise TypeError(f"match_capture: expected a StereoCapture, got {type(capture).__name__}")
     if pairs not in PAIRS:
-        raise InputError(f"match_capture: pairs must be one of {', '.join(PAIRS)}, got {pairs!r}")
+        raise ValueError(f"match_capture: pairs must be one of {', '.join(PAIRS)}, got {pairs!r}")
     need = {"left"}
     if pairs in ("both", "horizontal"):
         need.add("right")
@@ -199,18 +152,47 @@ def _check_capture(capture: StereoCapture, pairs: str) -> None:
         need.add("up")
     missing = need - set(capture.images)
     if missing:
-        raise InputError(f"match_capture: pairs={pairs!r} needs the {', '.join(sorted(missing))} "
+        raise ValueError(f"match_capture: pairs={pairs!r} needs the {', '.join(sorted(missing))} "
                          "image(s), which the capture does not have")
     if "up" in need and not capture.baseline_lu_m:
-        raise InputError("match_capture: the Up–Left pair needs baseline_lu_m")
+        raise ValueError("match_capture: the Up–Left pair needs baseline_lu_m")
     shapes = {name: img.image.shape for name, img in capture.images.items() if name in need}
     if len(set(shapes.values())) > 1:
-        raise InputError(f"match_capture: images of different sizes: {shapes}")
+        raise ValueError(f"match_capture: images of different sizes: {shapes}")
     for name in need:
         img = capture.images[name].image
         if img.dtype != np.uint8 or img.ndim != 2:
-            raise InputError(f"match_capture: the {name} image must be 2D uint8, got "
-                             f"{img.dtype} {img.shape}")
+            raise TypeError(f"match_capture: the {name} image must be 2D uint8, got "
+                            f"{img.dtype} {img.shape}")
+
+
+def method_options(m: Method, options: dict) -> tuple[dict, dict, int, dict]:
+    """Split options into the method's, fusion's, the support filter's and span filling's.
+
+    Parameters
+    ----------
+    m : Method
+        The method (its defaults of ``min_support`` and ``span_fill_m``).
+    options : dict
+        Without the distances and ``num_disparities`` (taken before).
+
+    Returns
+    -------
+    method_options, fuse_options : dict
+        ``fuse_options`` holds ``min_edge_angle`` if given (also passed to
+        a ``gated`` method).
+    min_support : int
+    fill_options : dict
+        :func:`~bumperlab.stereo.span_fill.span_fill`'s, with ``span_fill_m``.
+    """
+    opts = dict(options)
+    fuse_kw = {k: opts.pop(k) for k in ("min_edge_angle",) if k in opts}
+    min_support = int(opts.pop("min_support", m.min_support))
+    fill_kw = {k: opts.pop(k) for k in FILL_DEFAULTS if k in opts}
+    fill_kw.setdefault("span_fill_m", m.span_fill_m)
+    if m.gated:
+        opts.update(fuse_kw)
+    return opts, fuse_kw, min_support, fill_kw
 
 
 def refine_fused(fused: FusedDepth, left: np.ndarray, *, focal_px: float, baseline_lr_m: float,
@@ -254,7 +236,7 @@ def match_capture(capture: StereoCapture, *, method: str = "sparse-edge", pairs:
     capture : StereoCapture
         Rectified ``left``, ``right`` and (trinocular) ``up`` images.
     method : str
-        One of :data:`METHODS`.
+        A name of :data:`METHODS`.
     pairs : {"both", "horizontal", "vertical"}
         Left–Right, Up–Left, or both (fused).
     config : TrinocularConfig or StereoConfig, optional
@@ -264,8 +246,9 @@ def match_capture(capture: StereoCapture, *, method: str = "sparse-edge", pairs:
         More options (override ``config``): ``min_distance_m``,
         ``max_distance_m``, ``search_max_distance_m`` (the matchers search
         out to it, then drop what lies beyond ``max_distance_m``; default
-        :data:`SEARCH_MAX_DISTANCE_M`), ``num_disparities``, ``min_edge_angle`` (fusion,
-        radians), ``min_support`` (:func:`~bumperlab.stereo.fusion.support_filter`) and the method's own (``METHODS[method].defaults``).
+        :data:`SEARCH_MAX_DISTANCE_M`), ``num_disparities``,
+        ``min_edge_angle`` (fusion, radians), ``min_support``, span filling's
+        (:func:`method_options`) and the method's own (its ``defaults``).
     post : callable, optional
         ``post(result)``, called on the finished result and timed with it
         (``timing_ms["post"]``): the hook for the bumper's floor removal and
@@ -277,12 +260,11 @@ def match_capture(capture: StereoCapture, *, method: str = "sparse-edge", pairs:
 
     Raises
     ------
-    InputError
-        Unknown method or options, missing images, images of different sizes.
+    ValueError, TypeError
+        Unknown method or options, missing images, images of different sizes
+        (misuse of the API: a scenario's values are checked when it is read).
     """
-    if method not in METHODS:
-        raise InputError(f"match_capture: unknown method {method!r}; one of "
-                         f"{', '.join(METHODS)}")
+    m = get_method(method)
     _check_capture(capture, pairs)
     opts = {**options_from_config(config), **(options or {})}
     t0 = time.perf_counter()
@@ -291,12 +273,7 @@ def match_capture(capture: StereoCapture, *, method: str = "sparse-edge", pairs:
     zsearch = max(opts.pop("search_max_distance_m", SEARCH_MAX_DISTANCE_M), zmax)
     lr_range, ul_range = pair_ranges(capture, min_distance_m=zmin, max_distance_m=zsearch,
                                      num_disparities=opts.pop("num_disparities", None))
-    fuse_kw = {k: opts.pop(k) for k in ("min_edge_angle",) if k in opts}
-    min_support = opts.pop("min_support", METHODS[method].min_support)
-    fill_kw = {k: opts.pop(k) for k in FILL_DEFAULTS if k in opts}
-    fill_kw.setdefault("span_fill_m", METHODS[method].span_fill_m)
-    if METHODS[method].gated:
-        opts.update(fuse_kw)
+    opts, fuse_kw, min_support, fill_kw = method_options(m, opts)
     left = capture.images["left"]
     cam = left.camera
     pair_set = PairSet.from_images(
@@ -304,14 +281,14 @@ def match_capture(capture: StereoCapture, *, method: str = "sparse-edge", pairs:
         up=capture.images["up"].image if pairs in ("both", "vertical") else None,
         lr_range=lr_range, ul_range=ul_range, focal_lr=cam.fx, focal_ul=cam.fy,
         baseline_lr=capture.baseline_lr_m, baseline_ul=capture.baseline_lu_m)
-    d_lr, d_ul, grads = METHODS[method].views(left.image, pair_set, **opts)
+    d_lr, d_ul, grads = m.views(left.image, pair_set, **opts)
     t1 = time.perf_counter()
     fused = fuse(d_lr, d_ul, left=left.image, gradients=grads, **fuse_kw)
     refine_fused(fused, left.image, focal_px=cam.fx, baseline_lr_m=capture.baseline_lr_m,
                  right=pair_set.right and pair_set.right.target,
                  up=pair_set.up and pair_set.up.target,
                  baseline_ul_m=capture.baseline_lu_m or 0.0, focal_ul_px=cam.fy,
-                 min_support=int(min_support), **fill_kw)
+                 min_support=min_support, **fill_kw)
     # keep the distances of interest only (when the search went beyond them),
     # and the Left–Right disparity of what is kept, in one pass
     disparity = np.empty(fused.inverse_depth.shape, np.float32)
@@ -330,3 +307,43 @@ def match_capture(capture: StereoCapture, *, method: str = "sparse-edge", pairs:
         timing["post"] = (time.perf_counter() - t4) * 1e3
     timing["total"] = sum(v for k, v in timing.items() if k != "total")
     return result
+
+
+def match_pair(method: str, left: np.ndarray, right: np.ndarray, *, min_disparity: int,
+               num_disparities: int, focal_px: float | None = None,
+               baseline_m: float | None = None, **options) -> np.ndarray:
+    """Run one stereo method on one rectified Left–Right pair (a dataset's pair).
+
+    The method's steps after matching run as in :func:`match_capture`: the
+    support filter and span filling (which need ``focal_px`` and
+    ``baseline_m``) where the method uses them.
+
+    Parameters
+    ----------
+    method : str
+        A name of :data:`METHODS`.
+    left, right : (h, w) uint8
+        The reference and the target (match of (y, x) at (y, x − d)).
+    min_disparity, num_disparities : int
+        The range searched, pixels.
+    focal_px, baseline_m : float, optional
+        Pixels and metres (span filling measures spans in metres).
+    **options
+        As :func:`match_capture`'s ``options`` (no distances).
+
+    Returns
+    -------
+    (h, w) float32
+        Disparity, pixels; ``nan`` = none.
+    """
+    m = get_method(method)
+    opts, fuse_kw, min_support, fill_kw = method_options(m, options)
+    pair_set = PairSet.from_images(right=right, lr_range=(min_disparity, num_disparities),
+                                   focal_lr=focal_px, baseline_lr=baseline_m)
+    d_lr, _, _ = m.views(left, pair_set, **opts)
+    if not (min_support or fill_kw["span_fill_m"] > 0):
+        return d_lr.disparity
+    fused = fuse(d_lr, None, **fuse_kw)
+    refine_fused(fused, left, focal_px=focal_px, baseline_lr_m=baseline_m, right=right,
+                 min_support=min_support, **fill_kw)
+    return fused.inverse_depth * np.float32(focal_px * baseline_m)

@@ -40,23 +40,28 @@ import cv2
 import numpy as np
 
 from bumperlab.errors import InputError
+from bumperlab.registry import STEREO_METHODS
 from bumperlab.stereo.dense import DEFAULTS as DENSE_DEFAULTS
-from bumperlab.stereo.dense import dense_sad
-from bumperlab.stereo.poi import poi_stereo
-from bumperlab.stereo.rowcol import rowcol_filter
+from bumperlab.stereo.methods import match_pair
+from bumperlab.stereo.registry import get_method
 from bumperlab.stereo.sparse_edge import DEFAULTS as SPARSE_DEFAULTS
-from bumperlab.stereo.sparse_edge import sparse_edge
 
 #: Size of the shipped pair relative to the Middlebury full size.
 SHIPPED_SCALE = 0.25
-#: Methods evaluated by default (CONTRACT's list, plus dense-rowcol).
-EVAL_METHODS = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc",
-                "opencv-bm", "opencv-sgbm")
-#: Points the POI methods detect here.
+#: The OpenCV references evaluated beside the registered methods.
+REFERENCES = ("opencv-bm", "opencv-sgbm")
+#: Points the POI methods detect here (set for every method with a ``max_points``).
 POI_MAX_POINTS = 2000
+#: Options this dataset sets, for the methods that have them.
+DATASET_OPTIONS = {"max_points": POI_MAX_POINTS}
 #: Block sizes of the OpenCV references.
 BM_BLOCK_SIZE = DENSE_DEFAULTS["block_size"]
 SGBM_BLOCK_SIZE = SPARSE_DEFAULTS["block_size"]
+
+
+def eval_methods() -> tuple[str, ...]:
+    """What ``stereo-eval`` runs by default: every registered method, then :data:`REFERENCES`."""
+    return (*STEREO_METHODS.names(), *REFERENCES)
 
 
 def load_motorcycle(scale: float = SHIPPED_SCALE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -76,7 +81,7 @@ def load_motorcycle(scale: float = SHIPPED_SCALE) -> tuple[np.ndarray, np.ndarra
         Disparity in pixels of this scale; ``nan`` = none.
     """
     if not 0 < scale <= SHIPPED_SCALE:
-        raise InputError(f"stereo-eval: scale must be in (0, {SHIPPED_SCALE}] (the shipped pair "
+        raise ValueError(f"stereo-eval: scale must be in (0, {SHIPPED_SCALE}] (the shipped pair "
                          f"is a quarter of the full size), got {scale}")
     from skimage import data
 
@@ -188,36 +193,14 @@ MOTORCYCLE_FOCAL_PX = 3979.911 * SHIPPED_SCALE
 MOTORCYCLE_BASELINE_M = 0.193001
 
 
-def _sparse_edge_as_bumper(left, right, *, min_disparity: int, num_disparities: int):
-    """sparse-edge on one pair with the bumper's steps after matching (support, span fill)."""
-    from bumperlab.stereo.fusion import MIN_SUPPORT, fuse
-    from bumperlab.stereo.methods import refine_fused
-    from bumperlab.stereo.span_fill import DEFAULTS as FILL_DEFAULTS
-
-    f = MOTORCYCLE_FOCAL_PX * (left.shape[1] / 741.0)
-    m = sparse_edge(left, right, min_disparity=min_disparity, num_disparities=num_disparities,
-                    focal_px=f, baseline_m=MOTORCYCLE_BASELINE_M)
-    fused = fuse(m, None)
-    refine_fused(fused, left, focal_px=f, baseline_lr_m=MOTORCYCLE_BASELINE_M, right=right,
-                 min_support=MIN_SUPPORT, **FILL_DEFAULTS)
-    return fused.inverse_depth * np.float32(f * MOTORCYCLE_BASELINE_M)
-
-
 def _runner(method: str, left, right, dmin: int, num: int):
-    rng = dict(min_disparity=dmin, num_disparities=num)
-    if method == "sparse-edge":
-        return lambda: _sparse_edge_as_bumper(left, right, **rng)
-    if method == "dense":
-        return lambda: dense_sad(left, right, **rng).disparity
-    if method == "dense-rowcol":
-        return lambda: rowcol_filter(dense_sad(left, right, **rng)).disparity
-    if method.startswith("poi-"):
-        cost = method[4:]
-        return lambda: poi_stereo(left, right, cost=cost, max_points=POI_MAX_POINTS,
-                                  **rng).disparity
-    if method in ("opencv-bm", "opencv-sgbm"):
+    if method in REFERENCES:
         return lambda: _opencv(method, left, right, dmin, num)
-    raise InputError(f"stereo-eval: unknown method {method!r}; one of {', '.join(EVAL_METHODS)}")
+    options = {k: v for k, v in DATASET_OPTIONS.items() if k in get_method(method).defaults}
+    # span filling measures spans in metres: the pair's calibration at this size
+    f = MOTORCYCLE_FOCAL_PX * (left.shape[1] / 741.0)
+    return lambda: match_pair(method, left, right, min_disparity=dmin, num_disparities=num,
+                              focal_px=f, baseline_m=MOTORCYCLE_BASELINE_M, **options)
 
 
 def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: int = 3) -> dict:
@@ -226,7 +209,7 @@ def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: 
     Parameters
     ----------
     methods : list of str, optional
-        Subset of :data:`EVAL_METHODS` (default all).
+        Names of :func:`eval_methods` (default all), e.g. from the command line.
     scale : float
         Relative to the Middlebury full size; 0.25 = the shipped pair.
     repeats : int
@@ -239,13 +222,14 @@ def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: 
         ``{"dataset": "motorcycle", "methods": {name: {"bad2", "density",
         "ms", ...}}, "scale", "shape", "min_disparity", "num_disparities"}``.
     """
-    chosen = list(EVAL_METHODS if methods is None else methods)
-    unknown = [m for m in chosen if m not in EVAL_METHODS]
-    if unknown:
+    known = eval_methods()
+    chosen = list(known if methods is None else methods)
+    unknown = [m for m in chosen if m not in known]
+    if unknown:   # the names come from the command line (--methods): the user's input
         raise InputError(f"stereo-eval: unknown method(s) {', '.join(unknown)}; one of "
-                         f"{', '.join(EVAL_METHODS)}")
+                         f"{', '.join(known)}")
     if repeats < 1:
-        raise InputError(f"stereo-eval: repeats must be >= 1, got {repeats}")
+        raise ValueError(f"stereo-eval: repeats must be >= 1, got {repeats}")
     left, right, truth = load_motorcycle(scale)
     dmin, num = truth_range(truth)
     results = {}
@@ -260,7 +244,7 @@ def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: 
                 times.append((time.perf_counter() - t0) * 1e3)
             s = score(disparity, truth)
             entry = {"bad2": s["bad2"], "density": s["density"], "ms": float(np.median(times))}
-            if method.startswith("poi-"):
+            if method not in REFERENCES and get_method(method).point_matcher:
                 entry["matches"] = int(np.isfinite(disparity).sum())
                 entry["false_match_share"] = s["false_1px"]
             results[method] = entry

@@ -14,12 +14,11 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import AXES
 
 
 def check_axis(axis: str) -> None:
-    """Raise InputError unless ``axis`` is "horizontal" or "vertical".
+    """Raise ValueError unless ``axis`` is "horizontal" or "vertical".
 
     Parameters
     ----------
@@ -27,7 +26,7 @@ def check_axis(axis: str) -> None:
         A pair's search axis (:data:`~bumperlab.stereo.constants.AXES`).
     """
     if axis not in AXES:
-        raise InputError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
+        raise ValueError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
 
 
 def _rotate(array: np.ndarray, code: int) -> np.ndarray:
@@ -109,7 +108,7 @@ def points_to_working(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]
 
 
 def check_pair(ref: np.ndarray, tgt: np.ndarray, name: str) -> None:
-    """Raise InputError unless ``ref`` and ``tgt`` are 2D uint8 of one size.
+    """Raise TypeError unless ``ref`` and ``tgt`` are 2D uint8, ValueError unless of one size.
 
     Parameters
     ----------
@@ -122,8 +121,8 @@ def check_pair(ref: np.ndarray, tgt: np.ndarray, name: str) -> None:
         if not isinstance(img, np.ndarray) or img.ndim != 2 or img.dtype != np.uint8:
             what = (f"{img.dtype} {img.shape}" if isinstance(img, np.ndarray)
                     else type(img).__name__)
-            raise InputError(f"{name}: the {label} image must be a 2D uint8 array, got {what}")
+            raise TypeError(f"{name}: the {label} image must be a 2D uint8 array, got {what}")
     if ref.shape != tgt.shape:
-        raise InputError(f"{name}: images of different sizes, {ref.shape[1]}x{ref.shape[0]} "
+        raise ValueError(f"{name}: images of different sizes, {ref.shape[1]}x{ref.shape[0]} "
                          f"and {tgt.shape[1]}x{tgt.shape[0]}")
 

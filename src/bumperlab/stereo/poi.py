@@ -23,7 +23,7 @@ Both costs come from the windows' sums and sums of squares (box filters over
 the whole image, i.e. running sums) and one cross term Σ Il·Ir per
 candidate, summed for all candidates of a point at once. The winner,
 uniqueness and sub-pixel steps are those of every method
-(:func:`~bumperlab.stereo.constraints.finish_row`); the costs are quantised
+(:func:`~bumperlab.stereo.wta.finish_row`); the costs are quantised
 to integers for it (SSD ×16, 1 − VNC ×2²⁰, far below the costs' noise).
 
 Defaults and why
@@ -39,16 +39,19 @@ rejects exact ties), ``lr_tolerance=1``.
 
 from __future__ import annotations
 
+from functools import partial
+
 import cv2
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import BORDER, FILTERED, INF_COST, LOW_TEXTURE, LR_CHECK, NO_EDGE
-from bumperlab.stereo.constraints import check_range, finish_row, row_workspace
+from bumperlab.stereo.constraints import check_range
 from bumperlab.stereo.pairs import (check_axis, check_pair, from_working, points_to_working,
                                     to_working)
+from bumperlab.stereo.registry import Method
 from bumperlab.stereo.types import DisparityMap, PairSet
+from bumperlab.stereo.wta import finish_row, row_workspace
 
 #: Defaults of :func:`poi_stereo`.
 DEFAULTS = dict(max_points=50, quality_level=0.01, min_distance=5, block_size=9, smoothing=5,
@@ -82,13 +85,13 @@ def poi_points(image: np.ndarray, *, max_points: int = DEFAULTS["max_points"],
         (row, column), strongest first.
     """
     if not isinstance(image, np.ndarray) or image.ndim != 2 or image.dtype != np.uint8:
-        raise InputError("poi_points: the image must be a 2D uint8 array")
+        raise TypeError("poi_points: the image must be a 2D uint8 array")
     if max_points < 1:
-        raise InputError(f"poi_points: max_points must be >= 1, got {max_points}")
+        raise ValueError(f"poi_points: max_points must be >= 1, got {max_points}")
     mask = None
     if roi is not None:
         if roi.shape != image.shape:
-            raise InputError(f"poi_points: roi of size {roi.shape[::-1]} for an image of "
+            raise ValueError(f"poi_points: roi of size {roi.shape[::-1]} for an image of "
                              f"{image.shape[::-1]}")
         mask = roi.astype(np.uint8)
     pts = cv2.goodFeaturesToTrack(image, int(max_points), float(quality_level),
@@ -243,13 +246,13 @@ def poi_match(ref: np.ndarray, tgt: np.ndarray, points: np.ndarray, *, axis: str
     check_pair(ref, tgt, "poi")
     check_range(min_disparity, num_disparities)
     if cost not in POI_COSTS:
-        raise InputError(f"poi: cost must be one of {', '.join(POI_COSTS)}, got {cost!r}")
+        raise ValueError(f"poi: cost must be one of {', '.join(POI_COSTS)}, got {cost!r}")
     if block_size < 1 or block_size % 2 == 0:
-        raise InputError(f"poi: block_size must be odd and >= 1, got {block_size}")
+        raise ValueError(f"poi: block_size must be odd and >= 1, got {block_size}")
     pts = np.asarray(points, dtype=np.int64).reshape(-1, 2)
     h, w = ref.shape
     if len(pts) and (pts.min() < 0 or pts[:, 0].max() >= h or pts[:, 1].max() >= w):
-        raise InputError("poi: points must lie inside the image")
+        raise ValueError("poi: points must lie inside the image")
     rs = to_working(_smooth(ref, smoothing), axis)
     ts = to_working(_smooth(tgt, smoothing), axis)
     rows, cols = points_to_working(pts[:, 0], pts[:, 1], ref.shape, axis)
@@ -313,7 +316,7 @@ def combine_ssd_vnc(ssd: DisparityMap, vnc: DisparityMap, *,
 def _split(options: dict, name: str) -> tuple[dict, dict, float]:
     unknown = set(options) - set(DEFAULTS) - {"roi"}
     if unknown:
-        raise InputError(f"{name}: unknown option(s) {', '.join(sorted(unknown))}; "
+        raise ValueError(f"{name}: unknown option(s) {', '.join(sorted(unknown))}; "
                          f"known: {', '.join(DEFAULTS)}, roi")
     full = {**DEFAULTS, **options}
     pt = {k: full[k] for k in ("max_points", "quality_level", "min_distance")}
@@ -351,7 +354,7 @@ def poi_stereo(ref: np.ndarray, tgt: np.ndarray, *, cost: str = "ssd-vnc",
     DisparityMap
     """
     if cost not in ("ssd", "vnc", "ssd-vnc"):
-        raise InputError(f"poi: cost must be ssd, vnc or ssd-vnc, got {cost!r}")
+        raise ValueError(f"poi: cost must be ssd, vnc or ssd-vnc, got {cost!r}")
     pt, mt, agree = _split(options, f"poi-{cost}")
     points = poi_points(ref, **pt)
     return _match_cost(ref, tgt, points, cost, agree, axis=axis, min_disparity=min_disparity,
@@ -378,9 +381,16 @@ def poi_views(left: np.ndarray, pairs: PairSet, *, cost: str, **options):
     gradients : None
     """
     if cost not in ("ssd", "vnc", "ssd-vnc"):
-        raise InputError(f"poi: cost must be ssd, vnc or ssd-vnc, got {cost!r}")
+        raise ValueError(f"poi: cost must be ssd, vnc or ssd-vnc, got {cost!r}")
     pt, mt, agree = _split(options, f"poi-{cost}")
     points = poi_points(left, **pt)
     maps = {p.name: _match_cost(left, p.target, points, cost, agree, **p.match_kwargs(), **mt)
             for p in pairs.each()}
     return maps.get("right"), maps.get("up"), None
+
+
+#: The methods registered as ``poi-ssd``, ``poi-vnc`` and ``poi-ssd-vnc``
+#: (:data:`bumperlab.registry.STEREO_METHODS`).
+SSD_METHOD = Method(partial(poi_views, cost="ssd"), DEFAULTS, point_matcher=True)
+VNC_METHOD = Method(partial(poi_views, cost="vnc"), DEFAULTS, point_matcher=True)
+SSD_VNC_METHOD = Method(partial(poi_views, cost="ssd-vnc"), DEFAULTS, point_matcher=True)

@@ -5,82 +5,16 @@ only at a few pixels, in numba).
 
 from __future__ import annotations
 
-import sys
-
 import cv2
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.core.extending import intrinsic
+from numba import njit
 
-from bumperlab.errors import InputError
+from bumperlab.stereo.bits import pop_pixel
 
 #: Prefilters a matcher accepts (OpenCV's ``prefilter`` vocabulary).
 PREFILTERS = ("none", "xsobel", "normalized")
 #: Largest σ that :func:`smooth` runs as a 3x3 Gaussian (the same 8-bit result).
 SMALL_SIGMA = 0.5
-#: Byte order of the 64-bit words of :func:`mask_words` (the first pixel of a
-#: word is its lowest byte on a little-endian machine).
-LITTLE_ENDIAN = sys.byteorder == "little"
-
-
-def mask_words(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A bool mask as 64-bit words of 8 pixels, for kernels that skip empty runs.
-
-    Parameters
-    ----------
-    mask : (h, w) bool
-
-    Returns
-    -------
-    mask8 : (h, w8) bool
-        ``mask`` (C-contiguous), padded with False to a width ``w8`` that is a
-        multiple of 8 (a copy only then).
-    words : (h, w8 // 8) uint64
-        A view of ``mask8``: word q of row y holds pixels 8q … 8q + 7.
-    """
-    m = np.ascontiguousarray(mask, dtype=bool)
-    w8 = -(-m.shape[1] // 8) * 8
-    if w8 != m.shape[1]:
-        m = np.pad(m, ((0, 0), (0, w8 - m.shape[1])))
-    return m, m.view(np.uint64)
-
-
-@intrinsic
-def _cttz(typingctx, x):
-    """LLVM's count of trailing zero bits (``x`` != 0)."""
-    if not isinstance(x, types.Integer):
-        return None
-
-    def codegen(context, builder, signature, args):
-        return builder.cttz(args[0], ir.Constant(ir.IntType(1), 0))
-
-    return x(x), codegen
-
-
-@njit(cache=True, inline="always")
-def pop_pixel(word):
-    """A pixel set in a word of :func:`mask_words`.
-
-    A loop ``while word:`` visits each set pixel once without a branch per
-    pixel: in increasing order on a little-endian machine, else in
-    decreasing order.
-
-    Parameters
-    ----------
-    word : uint64
-        8 mask bytes, not 0.
-
-    Returns
-    -------
-    offset : int
-        The pixel's offset 0–7 in the word (of its lowest non-zero byte).
-    rest : uint64
-        The word with that whole byte cleared.
-    """
-    t = _cttz(word) >> np.uint64(3)
-    rest = word & ~(np.uint64(0xFF) << (t << np.uint64(3)))
-    return (int(t) if LITTLE_ENDIAN else 7 - int(t)), rest
 
 
 def smooth(image: np.ndarray, sigma: float) -> np.ndarray:
@@ -96,7 +30,7 @@ def smooth(image: np.ndarray, sigma: float) -> np.ndarray:
     (h, w) uint8
     """
     if sigma < 0:
-        raise InputError(f"smoothing_sigma must be >= 0, got {sigma}")
+        raise ValueError(f"smoothing_sigma must be >= 0, got {sigma}")
     if sigma == 0:
         return image
     # OpenCV sizes an 8-bit Gaussian 5 taps from σ ≈ 0.42 on, but up to
@@ -189,8 +123,9 @@ def orientation_gate(gx, gy, words, r, min_weight, lr_mask, ul_mask):
     gx, gy : (h, w) int16
         Sobel derivatives (:func:`sobel_gradients`).
     words : (h, w8 // 8) uint64
-        The mask's :func:`mask_words`: a few % of the pixels are edges, and
-        the set pixels of a word are found without a branch per pixel.
+        The mask's :func:`~bumperlab.stereo.bits.mask_words`: a few % of the
+        pixels are edges, and the set pixels of a word are found without a
+        branch per pixel.
     r : int
         Box radius of the structure tensor, pixels (0 = the pixel's own gradient).
     min_weight : float
@@ -250,10 +185,10 @@ def gradient_orientation(gx: np.ndarray, gy: np.ndarray, *, mask: np.ndarray | N
         ``nan`` outside ``mask``.
     """
     if gx.shape != gy.shape or gx.ndim != 2:
-        raise InputError(f"gradient_orientation: gx and gy must be 2D of one shape, got "
+        raise ValueError(f"gradient_orientation: gx and gy must be 2D of one shape, got "
                          f"{gx.shape} and {gy.shape}")
     if window < 1 or window % 2 == 0:
-        raise InputError(f"gradient_orientation: window must be odd and >= 1, got {window}")
+        raise ValueError(f"gradient_orientation: window must be odd and >= 1, got {window}")
     m = np.ones(gx.shape, bool) if mask is None else np.ascontiguousarray(mask, dtype=bool)
     out = np.full(gx.shape, np.nan, np.float32)
     _orientation_at(np.ascontiguousarray(gx), np.ascontiguousarray(gy), m, window // 2, out)
@@ -280,9 +215,9 @@ def prefilter(image: np.ndarray, kind: str, *, cap: int = 31, size: int = 9) -> 
     (h, w) uint8
     """
     if kind not in PREFILTERS:
-        raise InputError(f"prefilter must be one of {', '.join(PREFILTERS)}, got {kind!r}")
+        raise ValueError(f"prefilter must be one of {', '.join(PREFILTERS)}, got {kind!r}")
     if not 1 <= cap <= 63:
-        raise InputError(f"prefilter cap must be in 1..63, got {cap}")
+        raise ValueError(f"prefilter cap must be in 1..63, got {cap}")
     if kind == "none":
         return image
     if kind == "xsobel":

@@ -34,7 +34,7 @@ close in two passes; longer ones, an overlap of the two bars over many rows,
 stay open); the both-sides rule holds in every pass, so nothing is
 extrapolated. The left–right check is not repeated (it would ask
 the target pixel's best match, which is the ambiguity itself); the
-third-view check of :func:`~bumperlab.stereo.sparse_edge.verify_third_view`
+third-view check of :func:`~bumperlab.stereo.third_view.verify_third_view`
 and the support filter run afterwards on all matches alike.
 """
 
@@ -43,7 +43,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import UNIQUENESS
 
 #: Defaults of :func:`propagate_along_edges` (sparse-edge's).
@@ -211,14 +210,14 @@ def propagate_along_edges(disparity: np.ndarray, invalid: np.ndarray, candidates
     [8.199999809265137, 8.199999809265137, 8.199999809265137]
     """
     if axis not in ("horizontal", "vertical"):
-        raise InputError(f"propagate_along_edges: axis must be horizontal or vertical, got {axis!r}")
+        raise ValueError(f"propagate_along_edges: axis must be horizontal or vertical, got {axis!r}")
     if reach < 1 or min_seeds < 1 or not tolerance >= 0 or not 0 <= agreement <= 1 or passes < 0:
-        raise InputError("propagate_along_edges: need reach >= 1, min_seeds >= 1, "
+        raise ValueError("propagate_along_edges: need reach >= 1, min_seeds >= 1, "
                          "tolerance >= 0, 0 <= agreement <= 1, passes >= 0")
     if disparity.dtype != np.float32 or not disparity.flags.c_contiguous:
-        raise InputError("propagate_along_edges: disparity must be a C-contiguous float32 array")
+        raise TypeError("propagate_along_edges: disparity must be a C-contiguous float32 array")
     if candidates.shape != disparity.shape + (2,) or invalid.shape != disparity.shape:
-        raise InputError("propagate_along_edges: candidates must be (h, w, 2) and invalid (h, w) "
+        raise ValueError("propagate_along_edges: candidates must be (h, w, 2) and invalid (h, w) "
                          f"for a map of {disparity.shape}")
     pixels = _undecided(np.ascontiguousarray(invalid))
     n = 0

@@ -26,9 +26,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
 from bumperlab.stereo.constants import FILTERED
+from bumperlab.stereo.dense import DEFAULTS as DENSE_DEFAULTS
 from bumperlab.stereo.dense import dense_views
+from bumperlab.stereo.registry import Method
 from bumperlab.stereo.types import DisparityMap
 
 
@@ -71,12 +72,12 @@ def mode_mask(disparity: np.ndarray, *, along: str, tolerance: float = 1.0) -> n
     keep : (h, w) bool
     """
     if along not in ("row", "column"):
-        raise InputError(f"mode filter: along must be 'row' or 'column', got {along!r}")
+        raise ValueError(f"mode filter: along must be 'row' or 'column', got {along!r}")
     if tolerance < 0:
-        raise InputError(f"mode filter: tolerance must be >= 0, got {tolerance}")
+        raise ValueError(f"mode filter: tolerance must be >= 0, got {tolerance}")
     d = np.asarray(disparity, dtype=np.float32)
     if d.ndim != 2:
-        raise InputError(f"mode filter: disparity must be 2D, got shape {d.shape}")
+        raise ValueError(f"mode filter: disparity must be 2D, got shape {d.shape}")
     finite = d[np.isfinite(d)]
     nbins = int(np.ceil(finite.max())) + 2 if finite.size else 1
     work = np.ascontiguousarray(d if along == "row" else d.T)
@@ -152,3 +153,7 @@ def rowcol_views(left: np.ndarray, pairs, *, tolerance: float = 1.0, **kwargs):
     d_lr, d_ul, grads = dense_views(left, pairs, **kwargs)
     return (None if d_lr is None else rowcol_filter(d_lr, tolerance=tolerance),
             None if d_ul is None else rowcol_filter(d_ul, tolerance=tolerance), grads)
+
+
+#: The method registered as ``dense-rowcol`` (:data:`bumperlab.registry.STEREO_METHODS`).
+METHOD = Method(rowcol_views, {**DENSE_DEFAULTS, "tolerance": 1.0})

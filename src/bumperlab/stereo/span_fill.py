@@ -59,8 +59,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
-from bumperlab.stereo.costs import row_numbers
+from bumperlab.stereo.bits import row_numbers
 
 #: Defaults of :func:`span_fill` (the sparse-edge method's).
 DEFAULTS = dict(span_fill_m=0.3, max_step_px=1.0, max_slope=0.1, short_px=2,
@@ -288,7 +287,7 @@ def span_fill(inverse_depth: np.ndarray, left: np.ndarray, *, focal_px: float,
 
     Raises
     ------
-    InputError
+    ValueError
         Shapes that differ, no other view, negative limits.
 
     Examples
@@ -304,7 +303,7 @@ def span_fill(inverse_depth: np.ndarray, left: np.ndarray, *, focal_px: float,
     """
     rho = np.ascontiguousarray(inverse_depth, np.float32)
     if rho.ndim != 2 or left.shape != rho.shape:
-        raise InputError(f"span_fill: inverse depth {rho.shape} and left image {left.shape} "
+        raise ValueError(f"span_fill: inverse depth {rho.shape} and left image {left.shape} "
                          "must be the same 2D shape")
     views, axes, scales = [], [], []
     if right is not None:
@@ -316,13 +315,13 @@ def span_fill(inverse_depth: np.ndarray, left: np.ndarray, *, focal_px: float,
         axes.append(1)
         scales.append((focal_ul_px or focal_px) * baseline_ul_m)
     if not views:
-        raise InputError("span_fill: needs the right or the up image")
+        raise ValueError("span_fill: needs the right or the up image")
     for v in views:
         if v.shape != rho.shape:
-            raise InputError(f"span_fill: other view {v.shape} differs from {rho.shape}")
+            raise ValueError(f"span_fill: other view {v.shape} differs from {rho.shape}")
     if min(span_fill_m, max_step_px, max_slope, short_px, noise_ratio, noise_floor,
            photo_offset_max, ground_margin) < 0:
-        raise InputError("span_fill: the span and agreement limits must be >= 0")
+        raise ValueError("span_fill: the span and agreement limits must be >= 0")
     out = np.full(rho.shape, np.nan, np.float32)
     if span_fill_m == 0:
         return out
@@ -383,7 +382,7 @@ def merge_fill(filled: np.ndarray, inverse_depth: np.ndarray, source: np.ndarray
         The number of filled pixels.
     """
     if not (filled.shape == inverse_depth.shape == source.shape):
-        raise InputError(f"merge_fill: shapes differ: {filled.shape}, {inverse_depth.shape}, "
+        raise ValueError(f"merge_fill: shapes differ: {filled.shape}, {inverse_depth.shape}, "
                          f"{source.shape}")
     return int(_merge(np.ascontiguousarray(filled, np.float32), inverse_depth, source,
                       np.uint8(bit)))

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from bumperlab.errors import InputError
 from bumperlab.geometry import PinholeCamera, make_pose, sensor_mount_pose
 from bumperlab.sensors.base import CameraImage, StereoCapture
 
@@ -108,7 +107,7 @@ def render_views(shape: tuple[int, int], layers: list[Layer], *, ul_scale: float
     truth_ul = np.full(shape, np.nan, np.float32)
     for layer in sorted(layers, key=lambda L: L.disparity):
         if layer.disparity <= 0:
-            raise InputError(f"render_views: layer disparity must be > 0, got {layer.disparity}")
+            raise ValueError(f"render_views: layer disparity must be > 0, got {layer.disparity}")
         mask = np.ones(shape, bool) if layer.mask is None else np.asarray(layer.mask, bool)
         tex = (np.full(shape, layer.value, np.float32) if layer.value is not None
                else texture((h, w), seed=layer.seed).astype(np.float32))

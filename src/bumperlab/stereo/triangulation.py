@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from bumperlab.errors import InputError
 from bumperlab.geometry import PinholeCamera, PointCloud, transform_points
 
 
@@ -36,7 +35,7 @@ def points_from_inverse_depth(inverse_depth: np.ndarray, camera: PinholeCamera
     """
     rho = np.asarray(inverse_depth)
     if rho.shape != (camera.height, camera.width):
-        raise InputError(f"triangulate: map is {rho.shape[1]}x{rho.shape[0]}, camera "
+        raise ValueError(f"triangulate: map is {rho.shape[1]}x{rho.shape[0]}, camera "
                          f"{camera.width}x{camera.height}")
     rho = np.ascontiguousarray(rho, dtype=np.float32)
     n = _count(rho)
@@ -100,12 +99,12 @@ def triangulate_inverse_depth(inverse_depth: np.ndarray, *, camera: PinholeCamer
 
     Raises
     ------
-    InputError
+    ValueError
         ``T_vehicle_camera`` not 4x4, or a map of another size.
     """
     T = np.asarray(T_vehicle_camera, dtype=float)
     if T.shape != (4, 4):
-        raise InputError(f"triangulate: T_vehicle_camera must be 4x4, got {T.shape}")
+        raise ValueError(f"triangulate: T_vehicle_camera must be 4x4, got {T.shape}")
     p_opt, pixels = points_from_inverse_depth(inverse_depth, camera)
     return PointCloud(transform_points(T, p_opt), T[:3, 3]), p_opt, pixels
 
@@ -141,7 +140,7 @@ def triangulate(disparity: np.ndarray, *, camera: PinholeCamera, baseline_m: flo
     [[-0.01, 0.0, 2.0]]
     """
     if not baseline_m > 0:
-        raise InputError(f"triangulate: baseline_m must be > 0, got {baseline_m}")
+        raise ValueError(f"triangulate: baseline_m must be > 0, got {baseline_m}")
     f = camera.fx if focal_px is None else focal_px
     rho = np.asarray(disparity, dtype=np.float64) / (f * baseline_m)
     return triangulate_inverse_depth(rho, camera=camera, T_vehicle_camera=T_vehicle_camera)[0]

@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bumperlab.errors import InputError
 from bumperlab.geometry import PointCloud
 from bumperlab.stereo.constants import AXES
 
@@ -54,16 +53,16 @@ class DisparityMap:
         d = np.asarray(self.disparity)
         bits = np.asarray(self.invalid)
         if d.ndim != 2 or d.dtype != np.float32:
-            raise InputError(f"DisparityMap: disparity must be a 2D float32 array, got "
-                             f"{d.dtype} {d.shape}")
+            raise TypeError(f"DisparityMap: disparity must be a 2D float32 array, got "
+                            f"{d.dtype} {d.shape}")
         if bits.shape != d.shape or bits.dtype != np.uint8:
-            raise InputError(f"DisparityMap: invalid must be uint8 of shape {d.shape}, got "
+            raise ValueError(f"DisparityMap: invalid must be uint8 of shape {d.shape}, got "
                              f"{bits.dtype} {bits.shape}")
         if self.axis not in AXES:
-            raise InputError(f"DisparityMap: axis must be one of {AXES}, got {self.axis!r}")
+            raise ValueError(f"DisparityMap: axis must be one of {AXES}, got {self.axis!r}")
         c = self.candidates
         if c is not None and (c.shape != d.shape + (2,) or c.dtype != np.float32):
-            raise InputError(f"DisparityMap: candidates must be float32 of shape "
+            raise ValueError(f"DisparityMap: candidates must be float32 of shape "
                              f"{d.shape + (2,)}, got {c.dtype} {c.shape}")
 
     @property
@@ -97,11 +96,11 @@ class DisparityMap:
 
         Raises
         ------
-        InputError
+        ValueError
             When the map has no focal length or baseline.
         """
         if not self.focal_px or not self.baseline_m:
-            raise InputError("DisparityMap: inverse depth needs focal_px and baseline_m")
+            raise ValueError("DisparityMap: inverse depth needs focal_px and baseline_m")
         return (self.disparity / np.float32(self.focal_px * self.baseline_m)).astype(np.float32)
 
 
