@@ -102,3 +102,44 @@ def test_limit_depth_equals_numpys_mask_and_product():
         limit_depth(got, min_rho, fb, got_d)
         np.testing.assert_array_equal(got.view(np.uint32), want.view(np.uint32))
         np.testing.assert_array_equal(got_d.view(np.uint32), want_d.view(np.uint32))
+
+
+@pytest.mark.parametrize("pairs", ["horizontal", "vertical", "both"])
+def test_the_scenario_refuses_exactly_the_ranges_no_matcher_can_search(pairs):
+    # the scenario's check (read before any work) and the matchers' own
+    # (check_range on pair_ranges) agree on every stereo geometry tried
+    from bumperlab.errors import ScenarioError
+    from bumperlab.scenario import parse_scenario
+    from bumperlab.stereo.constraints import check_range
+    from bumperlab.stereo.methods import SEARCH_MAX_DISTANCE_M, pair_ranges
+    from bumperlab.stereo.synthetic import planted_capture
+
+    refused = accepted = 0
+    for focal, lr, ul, zmin in [(500.0, 0.2, None, 1.0), (2000.0, 0.5, None, 1.0),
+                                (2000.0, 0.5, None, 1.92), (2000.0, 0.5, None, 1.91),
+                                (1000.0, 0.1, 1.0, 1.0), (8000.0, 0.3, 0.05, 4.8),
+                                (20000.0, 10.0, None, 100.0 - 1e-6)]:
+        entry = {"kind": "trinocular", "pairs": pairs, "focal_px": focal, "baseline_m": lr,
+                 "min_distance_m": zmin, "max_distance_m": 100.0}
+        if ul is not None:
+            entry["vertical_baseline_m"] = ul
+        try:
+            parse_scenario({"version": 1, "name": "x", "sensors": [entry]})
+            ok_scenario = True
+        except ScenarioError as exc:
+            assert "disparities" in str(exc) and "min_distance_m" in str(exc)
+            ok_scenario = False
+        cap, _ = planted_capture((32, 32), [Layer(1, seed=1)], focal_px=focal, baseline_m=lr,
+                                 vertical_baseline_m=ul)
+        ranges = pair_ranges(cap, min_distance_m=zmin, max_distance_m=SEARCH_MAX_DISTANCE_M)
+        used = {"horizontal": ranges[:1], "vertical": ranges[1:], "both": ranges}[pairs]
+        try:
+            for r in used:
+                check_range(*r)
+            ok_matcher = True
+        except ValueError:
+            ok_matcher = False
+        assert ok_scenario == ok_matcher, (focal, lr, ul, zmin)
+        refused += not ok_scenario
+        accepted += ok_scenario
+    assert refused and accepted

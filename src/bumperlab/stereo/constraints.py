@@ -2,12 +2,8 @@
 consistency, and the sub-pixel parabola.
 
 One implementation serves every method: :func:`decide_pixels` applies them
-to one row of costs. The window kernel (:mod:`~bumperlab.stereo.window`, for
-dense and sparse-edge) calls it after building the row; the POI matcher calls
-:func:`~bumperlab.stereo.wta.finish_row` (best costs, then
-:func:`decide_pixels`) one row at a time, and
-:func:`~bumperlab.stereo.wta.winner_takes_all` runs that over any (h, w, D)
-cost volume.
+to one row of costs, called by the window kernel (:mod:`~bumperlab.stereo.window`)
+and by :mod:`~bumperlab.stereo.wta` (the POI matcher, any cost volume).
 
 Conventions
 -----------
@@ -202,23 +198,21 @@ def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, su
     Parameters
     ----------
     C : (w, Dc) uint8, int16 or int32
-        The row's costs as in :func:`~bumperlab.stereo.wta.finish_row` (``Dc >= D`` columns).
+        The row's costs (``Dc >= D`` columns); this and ``dmin``, ``margin``,
+        ``ratio``, ``lr_tol``, ``subpixel``, ``inf``, ``out_disp``,
+        ``out_bits`` as in :func:`~bumperlab.stereo.wta.finish_row`.
     computed : (w,) bool
         The evaluated pixels (the left–right check's candidates).
     xs : (>= n,) uint64
         The evaluated pixels in increasing order; the first ``n`` are decided.
     D : int
         Disparities searched (slots ``0 … D − 1``).
-    dmin, margin
-        As in :func:`~bumperlab.stereo.wta.finish_row`.
     masked : bool
         The row was built by the window kernel: every slot that is no
         candidate (target outside the image, padding ``j >= D``) holds
         ``inf``, so the reductions run over all ``Dc`` slots (a multiple of
         the vector width: no remainder loop). Else over the existing slots
-        ``j0 … D − 1`` of each pixel, as :func:`~bumperlab.stereo.wta.finish_row` builds them.
-    ratio, lr_tol, subpixel, inf
-        As in :func:`~bumperlab.stereo.wta.finish_row`.
+        ``j0 … D − 1`` of each pixel.
     kidx : (>= Dc,) int16
         ``kidx[j] = D − 1 − j`` (the disparity index of slot j) for j < D.
     excl : (2·Dc + 1,) the costs' type
@@ -228,8 +222,6 @@ def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, su
         (pass 1; read only with ``lr_tol >= 0``).
     best : (w,)
         Each evaluated pixel's best cost C1 (pass 1).
-    out_disp, out_bits
-        As in :func:`~bumperlab.stereo.wta.finish_row`.
     out_alt : (w, 2) float32, or (0, 2) for none
         For a pixel rejected by uniqueness: its two candidates, the winner's
         disparity and the best one outside ±1 of it, sub-pixel refined like
@@ -238,11 +230,8 @@ def decide_pixels(C, computed, xs, n, D, dmin, margin, masked, ratio, lr_tol, su
 
     Notes
     -----
-    Indices are uint64 and arrays are indexed in 2D rather than through
-    per-pixel views: numba adds a negative-index correction to signed
-    indices (which stops LLVM from vectorising) and an atomic reference
-    count to every view or array argument of a per-pixel call (a few
-    nanoseconds each, more than the vectorised loops themselves).
+    uint64 indices and 2D indexing, no per-pixel views: the habits of
+    :mod:`~bumperlab.stereo.window` that let LLVM vectorise.
     """
     w = C.shape[0]
     Dc = C.shape[1]

@@ -137,8 +137,8 @@ def pair_masks(edges: EdgeMap, min_edge_angle: float, *,
     lr_mask, ul_mask : (h, w) bool
     """
     if dilation_shape not in DILATION_SHAPES:
-        raise ValueError(f"sparse-edge: dilation_shape must be one of {', '.join(DILATION_SHAPES)}, "
-                         f"got {dilation_shape!r}")
+        raise ValueError(f"sparse-edge: dilation_shape must be one of "
+                         f"{', '.join(DILATION_SHAPES)}, got {dilation_shape!r}")
     if not 0 <= min_edge_angle <= math.pi / 4:
         raise ValueError(f"sparse-edge: the gate angle must be in [0, π/4] radians, got "
                          f"{min_edge_angle}")

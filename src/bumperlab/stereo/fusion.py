@@ -156,8 +156,8 @@ def fuse(lr: DisparityMap | None, ul: DisparityMap | None, *, left: np.ndarray |
     rho = np.full(shape, np.nan, np.float32)
     src = np.zeros(shape, np.uint8)
     rej = np.zeros(shape, np.uint8)
-    _fuse(np.ascontiguousarray(lr.disparity), np.ascontiguousarray(ul.disparity), 1.0 / (lr.focal_px * lr.baseline_m),
-          1.0 / (ul.focal_px * ul.baseline_m), np.ascontiguousarray(gx), np.ascontiguousarray(gy),
+    _fuse(np.ascontiguousarray(lr.disparity), np.ascontiguousarray(ul.disparity),
+          1.0 / (lr.focal_px * lr.baseline_m), 1.0 / (ul.focal_px * ul.baseline_m), np.ascontiguousarray(gx), np.ascontiguousarray(gy),
           window // 2, math.sin(min_edge_angle) ** 2,
           consistency_px / (lr.focal_px * lr.baseline_m), rho, src, rej)
     return FusedDepth(rho, src, rej)

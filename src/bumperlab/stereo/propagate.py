@@ -179,14 +179,11 @@ def propagate_along_edges(disparity: np.ndarray, invalid: np.ndarray, candidates
     axis : {"horizontal", "vertical"}
         The pair's search axis; seeds are looked for across it.
     reach : int
-        Seeds are looked for up to this many pixels along the edge (across
-        the search axis), and ±1 pixel along the search axis.
-    min_seeds : int
-        Fewest agreeing seeds.
+        Seeds are looked for up to this many pixels along the edge, ±1 across.
+    min_seeds, agreement : int, float
+        Fewest agreeing seeds: a count, and a share of all seeds there.
     tolerance : float
         Seeds within this many pixels of a candidate agree with it.
-    agreement : float
-        Fewest agreeing seeds, as a share of all seeds there.
     passes : int
         Passes; each reads the decisions of the one before.
 
@@ -197,8 +194,7 @@ def propagate_along_edges(disparity: np.ndarray, invalid: np.ndarray, candidates
 
     Examples
     --------
-    A vertical edge decided at 8 px except for three rows in the middle,
-    whose candidates were 8.2 and 30:
+    A vertical edge at 8 px but for three rows undecided between 30 and 8.2:
 
     >>> d = np.full((12, 3), np.nan, np.float32); d[:, 1] = 8.0
     >>> bits = np.zeros((12, 3), np.uint8); bits[:, [0, 2]] = 1
@@ -210,7 +206,8 @@ def propagate_along_edges(disparity: np.ndarray, invalid: np.ndarray, candidates
     [8.199999809265137, 8.199999809265137, 8.199999809265137]
     """
     if axis not in ("horizontal", "vertical"):
-        raise ValueError(f"propagate_along_edges: axis must be horizontal or vertical, got {axis!r}")
+        raise ValueError(f"propagate_along_edges: axis must be horizontal or vertical, got "
+                         f"{axis!r}")
     if reach < 1 or min_seeds < 1 or not tolerance >= 0 or not 0 <= agreement <= 1 or passes < 0:
         raise ValueError("propagate_along_edges: need reach >= 1, min_seeds >= 1, "
                          "tolerance >= 0, 0 <= agreement <= 1, passes >= 0")

@@ -3,55 +3,36 @@
 Sparse edge stereo measures a surface only where it has edges: a black plate
 or the lying cylinder of the standards, seen at 3 m, gets points along its
 outline and none inside (Paper IV's low rates on items A–C). Between two edge
-pixels of one row (or one column) that carry about the same inverse depth,
-with nothing but a flat grey level in between, the simplest surface
-consistent with all three images is the plane through them: inverse depth is
-affine in image coordinates on a plane, so it is interpolated linearly.
-
-A span is filled only when everything the images say agrees with that plane:
+pixels of one row (or column) of about the same inverse depth, with nothing
+but a flat grey level in between, the simplest surface consistent with all
+three images is the plane through them: inverse depth is affine in image
+coordinates on a plane, so it is interpolated linearly. A span is filled
+only when everything the images say agrees with that plane:
 
 ``span_fill_m``
-    The span is at most this long *in metres at its depth* (``g / (f·ρ)``,
-    ``g`` pixels, ``ρ`` = 1/Z): a 0.3 m span bridges a 0.2 m cylinder or a
-    0.1 m plate but not the 1.8 m gap between the test frame's legs.
+    The span is at most this long in metres at its depth (``g / (f·ρ)``):
+    0.3 m bridges a 0.2 m cylinder, not the 1.8 m between the frame's legs.
 ``max_step_px``, ``max_slope``
-    The ends agree to ``max_step_px + max_slope·g`` pixels of disparity (a
-    slanted plane changes linearly; a foreground edge facing a background edge
-    does not).
+    The ends agree to ``max_step_px + max_slope·g`` pixels of disparity.
 ``noise_ratio``, ``noise_floor``, ``photo_offset_max``
-    The span is flat, and every other view agrees with it, *relative to the
-    images' own noise*: the dark grey of a black surface carries 6–10 grey
-    levels of noise after the camera's gamma, a white one 1–3, so no fixed
-    grey-level limit serves both. The reference's squared differences between
-    neighbouring pixels of the span (its ends excluded: they are edge pixels)
-    estimate 2σ². The span's grey variance about its least-squares line (a
-    shading gradient is allowed) must stay below ``noise_ratio``·σ² +
-    ``noise_floor``/2; for each other view, sampled where the plane maps each
-    pixel, the variance of reference − view must stay below
-    ``noise_ratio``·2σ² + ``noise_floor`` and their mean difference (the
-    cameras' gain and offset) within ``photo_offset_max``. A textured
-    background seen through a hole has a grey variance well above its pixel
-    noise, and it maps elsewhere in the other views: both tests fail.
+    Relative to the images' own noise σ (a dark surface carries 6–10 grey
+    levels after gamma, a white one 1–3, estimated from neighbouring pixels
+    of the span): the span's grey variance about its least-squares line
+    stays below ``noise_ratio``·σ² + ``noise_floor``/2, and every other view,
+    sampled where the plane maps each pixel, differs from it by a variance
+    below ``noise_ratio``·2σ² + ``noise_floor`` and a mean within
+    ``photo_offset_max``. A textured background seen through a hole fails.
 ``ground_margin``
-    Figure or ground: the span's mean grey must differ (by more than 3 σ of
-    the means' noise plus ``ground_margin`` grey levels) from the grey just
-    beyond at least one of its ends (past the run of known depth there: the
-    edge's band or a whole thin bar). The inside of a black plate differs from
-    the floor around it; the wall seen between two bars, or inside the U of a
-    hanging cable, is the wall beyond them too. The price: a plate as grey as
-    its background is not filled.
+    Figure or ground: the span's mean grey differs (by 3 σ of the means'
+    noise plus this) from the grey beyond at least one of its ends; the wall
+    seen between two bars is the wall beyond them too.
 ``short_px``
-    Gaps of at most this many pixels (a single failed match along an edge)
-    are closed on the depth agreement alone: too few pixels for statistics.
+    Gaps up to this long (a failed match along an edge) need the ends only.
 
 What it cannot tell: a hole narrower than ``span_fill_m``, bounded by edges
-at one depth, through which a *uniform* background is seen whose grey differs
-from what lies around the hole, is filled (the aperture problem: no image of
-the three distinguishes it from a plate). For the bumper that errs towards
-stopping.
-
-All loops are numba kernels over rows and columns; nothing here looks at the
-scene, only at the images and the edge depths.
+at one depth, showing a *uniform* background unlike its surroundings, is
+filled (the aperture problem); for the bumper that errs towards stopping.
+Numba kernels over rows and columns; nothing here looks at the scene.
 """
 
 from __future__ import annotations
@@ -251,48 +232,33 @@ def span_fill(inverse_depth: np.ndarray, left: np.ndarray, *, focal_px: float,
 
     Parameters
     ----------
-    inverse_depth : (h, w) float32
-        Fused 1/Z, 1/m, ``nan`` where unknown (not modified).
-    left : (h, w) uint8
-        The reference image.
+    inverse_depth, left : (h, w) float32, (h, w) uint8
+        Fused 1/Z, 1/m, ``nan`` where unknown (not modified); the reference.
     focal_px : float
         Left–Right focal length, pixels (spans are measured with it).
     right, up : (h, w) uint8 or None
-        The other views; at least one is needed (each checks every span).
-    baseline_lr_m, baseline_ul_m : float
-        Their baselines, metres.
-    focal_ul_px : float, optional
-        Up–Left focal length, pixels (default ``focal_px``).
-    span_fill_m : float
-        Longest span, metres at its depth; 0 turns filling off.
-    max_step_px, max_slope : float
-        Disparity agreement of the ends: pixels, and pixels per pixel of span.
-    short_px : int
-        Gaps up to this long, pixels, need only the ends' agreement.
-    noise_ratio, noise_floor : float
+        The other views, at least one (each checks every span).
+    baseline_lr_m, baseline_ul_m, focal_ul_px : float
+        Their baselines, metres; Up–Left focal length, pixels (default
+        ``focal_px``).
+    span_fill_m, max_step_px, max_slope, short_px : float
+        Longest span, metres at its depth (0 turns filling off); agreement of
+        the ends, pixels and pixels per pixel of span; gaps up to
+        ``short_px`` pixels need only that agreement (module docstring).
+    noise_ratio, noise_floor, photo_offset_max, ground_margin : float
         Flatness and photometric limits relative to the span's own noise
-        (dimensionless; grey levels²).
-    photo_offset_max : float
-        Largest mean grey difference between the reference and another view
-        over the span (the cameras' gain and offset), grey levels.
-    ground_margin : float
-        Grey levels by which the span must differ from what lies beyond at
-        least one of its ends (beyond 3 σ of the means' noise).
+        (dimensionless; grey levels²); the largest mean grey difference from
+        another view and the least from the ground beyond, grey levels.
 
     Returns
     -------
     filled : (h, w) float32
-        1/Z on the filled spans (the mean where a row span and a column span
+        1/Z on the filled spans (the mean where a row and a column span
         overlap), ``nan`` elsewhere (also where ``inverse_depth`` is known).
-
-    Raises
-    ------
-    ValueError
-        Shapes that differ, no other view, negative limits.
 
     Examples
     --------
-    A flat plate at 2 m (ρ = 0.5, disparity 50 px) whose two edges were matched:
+    A plate at 2 m (ρ = 0.5, disparity 50 px) with its two edges matched:
 
     >>> left = np.full((20, 200), 150, np.uint8); left[:, 60:81] = 40
     >>> right = np.roll(left, -50, axis=1)

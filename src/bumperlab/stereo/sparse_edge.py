@@ -82,18 +82,13 @@ def match_edges(ref: EdgeMap, tgt: np.ndarray, *, axis: str = "horizontal", min_
         Odd window side, pixels.
     cost : {"sad", "census", "ad-census"}
         The window cost (:mod:`~bumperlab.stereo.costs`).
-    census_window : {3, 5}
-        Census neighbourhood, for ``cost="census"`` or ``"ad-census"``.
-    census_pattern : {"full", "sparse"}
-        Every pixel of the neighbourhood, or its 8 border anchors
-        (:func:`~bumperlab.stereo.census.census_offsets`).
+    census_window, census_pattern : {3, 5}, {"full", "sparse"}
+        The census neighbourhood (:func:`~bumperlab.stereo.census.census_offsets`).
     prefilter : {"none", "xsobel", "normalized"}
         Applied along the search axis before the cost.
-    uniqueness_ratio : float
-        Reject when (C2 − C1)/C1 is below it (a fraction).
-    lr_tolerance : int
-        Left–right check tolerance, px (< 0 = off).
-    subpixel : bool
+    uniqueness_ratio, lr_tolerance, subpixel : float, int, bool
+        Least (C2 − C1)/C1 (a fraction); left–right tolerance, px (< 0 = off);
+        the sub-pixel parabola.
     focal_px, baseline_m : float, optional
         Stored in the map for depth.
     ref_features, tgt_features : array, optional

@@ -46,10 +46,9 @@ def finish_row(C, computed, dmin, margin, ratio, lr_tol, subpixel, inf, kidx, sc
     """WTA + uniqueness + left–right check + sub-pixel on one row of costs.
 
     The entry point of the matchers that build a whole cost row themselves
-    (POI, :func:`winner_takes_all`); the window kernel of
-    :mod:`~bumperlab.stereo.costs` does pass 1 below fused with its window
-    sums and then calls :func:`decide_pixels`, the one implementation of the
-    constraints.
+    (POI, :func:`winner_takes_all`): pass 1 (best costs), then
+    :func:`~bumperlab.stereo.constraints.decide_pixels` (the window kernel
+    fuses pass 1 with its window sums).
 
     Parameters
     ----------
@@ -78,11 +77,6 @@ def finish_row(C, computed, dmin, margin, ratio, lr_tol, subpixel, inf, kidx, sc
         Receives the disparity of accepted pixels (left untouched elsewhere).
     out_bits : (w,) uint8
         Receives the reason bits of rejected pixels (OR-ed in).
-
-    Notes
-    -----
-    The loops run from 0 with offset indices and avoid per-pixel views, the
-    form in which numba's LLVM vectorises them.
     """
     w = C.shape[0]
     D = C.shape[1]

@@ -1,0 +1,103 @@
+"""The registries of bumperlab.registry: names written once, code loaded on first use."""
+
+import sys
+from importlib import metadata
+from types import SimpleNamespace
+
+import pytest
+
+from bumperlab.errors import InputError
+from bumperlab.registry import SENSORS, STEREO_METHODS, Registry, load_target
+
+
+def test_register_lists_loads_lazily_and_refuses_a_second_entry():
+    reg = Registry("shape", {"round": "math:pi"})
+    assert reg.register("square", 4.0) == 4.0
+    assert reg.names() == ("round", "square") and len(reg) == 2 and list(reg) == ["round", "square"]
+    assert reg["square"] == 4.0 and round(reg["round"], 5) == 3.14159
+    with pytest.raises(ValueError, match="registered already"):
+        reg.register("square", 5.0)
+    assert reg.register("square", 5.0, replace=True) == 5.0 and reg["square"] == 5.0
+
+    @reg.register("triangle")
+    def three():
+        return 3
+
+    assert reg["triangle"] is three
+    for bad in ("Round", "", "a b", "-x", 3):
+        with pytest.raises(ValueError, match="shape name"):
+            reg.register(bad, 1)
+    reg.unregister("triangle")
+    assert "triangle" not in reg
+    with pytest.raises(KeyError, match="unknown shape 'triangle'; one of round, square"):
+        reg["triangle"]
+    with pytest.raises(KeyError):
+        reg.unregister("triangle")
+
+
+def test_a_lazy_entry_is_imported_only_when_its_object_is_asked_for():
+    reg = Registry("thing", {"missing": "bumperlab_no_such_module:thing"})
+    assert "missing" in reg and reg.names() == ("missing",)      # no import so far
+    assert "bumperlab_no_such_module" not in sys.modules
+    with pytest.raises(ModuleNotFoundError):
+        reg["missing"]
+    assert load_target("os.path:join.__name__") == "join" and load_target(7) == 7
+
+
+def test_patched_holds_for_the_block_only():
+    reg = Registry("shape", {"round": 1})
+    with reg.patched("round", 2):
+        assert reg["round"] == 2
+    assert reg["round"] == 1
+    with reg.patched("round"):
+        assert "round" not in reg
+    with reg.patched("new", 3):
+        assert reg.names() == ("round", "new")
+    assert reg.names() == ("round",)
+
+
+def test_plugins_arrive_through_entry_points_after_the_built_in_names(monkeypatch):
+    eps = [metadata.EntryPoint("cube", "math:e", "bumperlab.shapes"),
+           metadata.EntryPoint("round", "math:tau", "bumperlab.shapes"),   # built-in wins
+           metadata.EntryPoint("Bad Name", "math:e", "bumperlab.shapes")]
+    asked = []
+
+    def entry_points(group):
+        asked.append(group)
+        return eps
+
+    monkeypatch.setattr(metadata, "entry_points", entry_points)
+    reg = Registry("shape", {"round": "math:pi"}, group="bumperlab.shapes")
+    assert asked == []                                    # not read at import
+    with pytest.warns(UserWarning, match="Bad Name"):
+        assert reg.names() == ("round", "cube")
+    assert round(reg["cube"], 3) == 2.718 and round(reg["round"], 3) == 3.142
+    reg.names()
+    assert asked == ["bumperlab.shapes"]                  # read once
+
+
+def test_the_built_in_tables_name_the_scenarios_values():
+    from bumperlab.scenario import SENSOR_KINDS
+
+    assert STEREO_METHODS.names()[:6] == ("sparse-edge", "dense", "dense-rowcol", "poi-ssd",
+                                          "poi-vnc", "poi-ssd-vnc")
+    assert SENSORS.names()[:len(SENSOR_KINDS)] == SENSOR_KINDS
+
+
+def test_a_registered_sensor_kind_is_built_by_make_sensor():
+    # the toy sensor kind: one class and one registration; the scenario file
+    # still takes only the kinds it has a model for (CONTRIBUTING.md)
+    from bumperlab.scenario import parse_scenario
+    from bumperlab.sensors import make_sensor
+
+    class Toy:
+        def __init__(self, name, config):
+            self.name, self.config = name, config
+
+    with SENSORS.patched("toy", Toy):
+        sensor = make_sensor("t", SimpleNamespace(kind="toy"))
+        assert isinstance(sensor, Toy) and sensor.name == "t"
+        with pytest.raises(InputError, match="kind"):
+            parse_scenario({"version": 1, "name": "x", "sensors": [{"kind": "toy"}]})
+    with pytest.raises(ValueError, match="unknown kind 'toy'"):
+        make_sensor("t", SimpleNamespace(kind="toy"))
