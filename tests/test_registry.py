@@ -49,11 +49,12 @@ def test_patched_holds_for_the_block_only():
     with reg.patched("round", 2):
         assert reg["round"] == 2
     assert reg["round"] == 1
+    reg.register("square", 4)
     with reg.patched("round"):
         assert "round" not in reg
     with reg.patched("new", 3):
-        assert reg.names() == ("round", "new")
-    assert reg.names() == ("round",)
+        assert reg.names() == ("round", "square", "new")
+    assert reg.names() == ("round", "square")           # in their order
 
 
 def test_plugins_arrive_through_entry_points_after_the_built_in_names(monkeypatch):
@@ -68,7 +69,7 @@ def test_plugins_arrive_through_entry_points_after_the_built_in_names(monkeypatc
 
     monkeypatch.setattr(metadata, "entry_points", entry_points)
     reg = Registry("shape", {"round": "math:pi"}, group="bumperlab.shapes")
-    assert asked == []                                    # not read at import
+    assert "round" in reg and asked == []     # not read for a built-in name (nor at import)
     with pytest.warns(UserWarning, match="Bad Name"):
         assert reg.names() == ("round", "cube")
     assert round(reg["cube"], 3) == 2.718 and round(reg["round"], 3) == 3.142

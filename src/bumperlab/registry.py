@@ -22,7 +22,6 @@ import re
 import warnings
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
-from importlib import metadata
 from typing import Any
 
 #: What a registered name may look like (a scenario value, a folder-safe word).
@@ -62,8 +61,9 @@ class Registry(Mapping):
     builtin : dict, optional
         name → object or ``"module:attribute"``, in the order names are listed.
     group : str, optional
-        Entry-point group read (once, on first use) for plugins' names; a
-        built-in or registered name wins over a plugin's of the same name.
+        Entry-point group read once, when a name is asked for that is neither
+        built in nor registered, or when the names are listed; a built-in or
+        registered name wins over a plugin's of the same name.
 
     Examples
     --------
@@ -93,6 +93,8 @@ class Registry(Mapping):
         if self._plugins_read:
             return
         self._plugins_read = True
+        from importlib import metadata   # on first use only (commands that never ask skip it)
+
         for ep in metadata.entry_points(group=self.group):
             if NAME_PATTERN.match(ep.name):
                 self._entries.setdefault(ep.name, ep.value)
@@ -125,7 +127,6 @@ class Registry(Mapping):
         if target is None:
             return lambda obj: self.register(name, obj, replace=replace)
         self._checked(name)
-        self._read_plugins()
         if name in self._entries and not replace:
             raise ValueError(f"{self.kind} {name!r} is registered already (replace=True "
                              "replaces it)")
@@ -141,8 +142,7 @@ class Registry(Mapping):
         KeyError
             ``name`` is not registered.
         """
-        self._read_plugins()
-        if name not in self._entries:
+        if name not in self:
             raise KeyError(self.unknown(name))
         del self._entries[name]
         self._loaded.pop(name, None)
@@ -164,23 +164,19 @@ class Registry(Mapping):
             This registry; on exit ``name`` is restored as it was.
         """
         self._read_plugins()
-        missing = object()
-        before = self._entries.get(name, missing)
-        loaded = self._loaded.pop(name, missing)
+        entries, loaded = dict(self._entries), dict(self._loaded)
+        self._loaded.pop(name, None)
         if target is None:
             self._entries.pop(name, None)
         else:
             self._entries[self._checked(name)] = target
         try:
             yield self
-        finally:
-            self._loaded.pop(name, None)
-            if before is missing:
-                self._entries.pop(name, None)
-            else:
-                self._entries[name] = before
-                if loaded is not missing:
-                    self._loaded[name] = loaded
+        finally:   # the entries as they were, in their order
+            self._entries.clear()
+            self._entries.update(entries)
+            self._loaded.clear()
+            self._loaded.update(loaded)
 
     def names(self) -> tuple[str, ...]:
         """The registered names: the built-in ones in order, then the others."""
@@ -192,8 +188,12 @@ class Registry(Mapping):
         return f"unknown {self.kind} {name!r}; one of {', '.join(self.names())}"
 
     def __contains__(self, name: object) -> bool:
+        # without loading the entry; the plugins are looked at only for a
+        # name that is neither built in nor registered
+        if name in self._entries:
+            return True
         self._read_plugins()
-        return name in self._entries      # without loading the entry
+        return name in self._entries
 
     def __getitem__(self, name: str) -> Any:
         if name not in self._loaded:

@@ -76,9 +76,13 @@ def test_absurd_vehicle_values_are_refused_before_the_work(tmp_path, text, messa
     ("lidar2d", "max_range_m", 500), ("lidar2d", "range_sigma_m", 1),
     ("lidar2d", "detection_threshold", 1), ("lidar2d", "pulse_length_m", 10)])
 def test_every_number_key_has_a_bound_a_truck_could_have(sensor, key, bound):
+    # the longest focal length matches only from 8 m on: its disparities from
+    # 100 m in to min_distance_m must fit the matchers' 512
+    partner = {"min_distance_m": 8.0} if key == "focal_px" else {}
+
     def parse(value):
         return parse_scenario({"version": 1, "name": "t",
-                               "sensors": [{"kind": sensor, key: value}]})
+                               "sensors": [{"kind": sensor, key: value, **partner}]})
 
     with pytest.raises(ScenarioError) as exc:
         parse(1e-300 if bound is None else 1e300)
