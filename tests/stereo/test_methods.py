@@ -143,3 +143,32 @@ def test_the_scenario_refuses_exactly_the_ranges_no_matcher_can_search(pairs):
         refused += not ok_scenario
         accepted += ok_scenario
     assert refused and accepted
+
+
+def test_method_options_split_the_post_steps_from_the_methods_own():
+    from bumperlab.stereo.methods import method_options
+
+    sparse, dense = METHODS["sparse-edge"], METHODS["dense"]
+    opts, fuse_kw, support, fill = method_options(
+        sparse, {"block_size": 7, "min_edge_angle": 0.3, "span_fill_m": 0.5, "max_slope": 0.2})
+    assert opts == {"block_size": 7, "min_edge_angle": 0.3}       # gated: the angle goes too
+    assert fuse_kw == {"min_edge_angle": 0.3} and support == sparse.min_support > 0
+    assert fill == {"span_fill_m": 0.5, "max_slope": 0.2}
+    opts, fuse_kw, support, fill = method_options(dense, {"min_edge_angle": 0.3})
+    assert opts == {} and support == 0 and fill == {"span_fill_m": 0.0}
+
+
+def test_get_method_refuses_unknown_names_and_entries_that_are_no_method():
+    from bumperlab.stereo.middlebury import eval_methods
+    from bumperlab.stereo.registry import get_method, register_method
+
+    assert get_method("dense") is METHODS["dense"]
+    with pytest.raises(ValueError, match="unknown stereo method 'sgm'; one of sparse-edge"):
+        get_method("sgm")
+    with pytest.raises(TypeError, match="expected a Method"):
+        register_method("not-a-method", 3)
+    with STEREO_METHODS.patched("not-a-method", "math:pi"):
+        assert "not-a-method" in eval_methods()
+        with pytest.raises(TypeError, match="not a Method"):
+            get_method("not-a-method")
+    assert eval_methods() == (*METHOD_NAMES, "opencv-bm", "opencv-sgbm")

@@ -1,5 +1,6 @@
 """The one window kernel of the package: running-sum window costs and the constraints.
 
+:func:`match_rows` is the kernel of every window method: dense SAD
 (:mod:`~bumperlab.stereo.dense`) runs it on every pixel, sparse edge stereo
 (:mod:`~bumperlab.stereo.sparse_edge`) on edge pixels only. It keeps the
 window's column sums per (column, disparity) as running sums down the rows
