@@ -19,7 +19,7 @@ import numpy as np
 from bumperlab.stereo.bits import mask_words
 from bumperlab.stereo.preprocess import orientation_gate, smooth, sobel_gradients
 
-#: Defaults of :func:`edge_map` (sparse-edge's; docs/decisions/008-sparse-edge-defaults.md).
+#: Defaults of :func:`edge_map` (sparse-edge's; docs/decisions/011-sparse-edge-defaults.md).
 EDGE_DEFAULTS = dict(smoothing_sigma=0.5, canny_low=50.0, canny_high=145.0, dilation=3)
 #: Shapes of the pairs' dilation (:func:`pair_masks`).
 DILATION_SHAPES = ("square", "across")

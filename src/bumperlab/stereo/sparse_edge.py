@@ -18,7 +18,7 @@ with both pairs, every match must also fit the third image
 :data:`DEFAULTS` are one set for the bumper on rendered rig scenes and for
 the Middlebury Motorcycle evaluation alike (no per-dataset tuning); why each
 value was chosen, with the figures measured for it and for its alternatives,
-is in ``docs/decisions/008-sparse-edge-defaults.md``.
+is in ``docs/decisions/011-sparse-edge-defaults.md``.
 """
 
 from __future__ import annotations
