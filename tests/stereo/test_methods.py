@@ -5,8 +5,13 @@ from bumperlab.errors import InputError
 from bumperlab.geometry import transform_points
 from bumperlab.scenario import StereoConfig, TrinocularConfig
 from bumperlab.sensors.base import StereoCapture
-from bumperlab.stereo.constants import METHOD_NAMES
+from bumperlab.registry import STEREO_METHODS
+from bumperlab.scenario.sensors import TrinocularConfig as _Trinocular
 from bumperlab.stereo.methods import METHODS, match_capture, options_from_config
+from bumperlab.stereo.registry import Method
+
+#: The built-in methods (a test may register more for a while).
+METHOD_NAMES = ("sparse-edge", "dense", "dense-rowcol", "poi-ssd", "poi-vnc", "poi-ssd-vnc")
 from bumperlab.stereo.synthetic import Layer, planted_capture
 
 OPTIONS = dict(min_distance_m=0.5, max_distance_m=5.0)
@@ -21,8 +26,11 @@ def box_scene():
                            focal_px=100.0, baseline_m=0.2, noise=1.0, seed=4)
 
 
-def test_every_scenario_method_is_registered():
-    assert tuple(METHODS) == METHOD_NAMES
+def test_every_registered_method_loads_and_the_scenario_takes_its_name():
+    assert METHODS is STEREO_METHODS and tuple(METHODS)[:6] == METHOD_NAMES
+    for name in METHOD_NAMES:
+        assert isinstance(METHODS[name], Method)
+        assert _Trinocular(kind="trinocular", method=name).method == name
 
 
 @pytest.mark.parametrize("method", METHOD_NAMES)
@@ -60,18 +68,22 @@ def test_post_hook_is_called_and_timed(box_scene):
     assert seen == [res] and "post" in res.timing_ms
 
 
-def test_bad_requests_are_one_line_input_errors(box_scene):
+def test_misuse_of_the_api_raises_value_and_type_errors_not_input_errors(box_scene):
+    # a user's mistakes are caught where the scenario is read (InputError,
+    # exit 2); a bad call here is a caller's bug
     cap, _ = box_scene
-    with pytest.raises(InputError, match="unknown method"):
-        match_capture(cap, method="sgbm")
-    with pytest.raises(InputError, match="pairs"):
-        match_capture(cap, pairs="diagonal")
+    for call, error, match in [
+            (lambda: match_capture(cap, method="sgbm"), ValueError, "unknown stereo method"),
+            (lambda: match_capture(cap, pairs="diagonal"), ValueError, "pairs"),
+            (lambda: match_capture(cap, options={"blocksize": 3}), ValueError, "unknown option"),
+            (lambda: match_capture(cap.images, pairs="both"), TypeError, "StereoCapture")]:
+        with pytest.raises(error, match=match) as exc:
+            call()
+        assert not isinstance(exc.value, InputError)
     pair = StereoCapture({k: cap.images[k] for k in ("left", "right")}, cap.baseline_lr_m)
-    with pytest.raises(InputError, match="up"):
+    with pytest.raises(ValueError, match="up"):
         match_capture(pair, pairs="both")
     assert match_capture(pair, pairs="horizontal", options=OPTIONS).disparity_ul is None
-    with pytest.raises(InputError, match="unknown option"):
-        match_capture(cap, options={"blocksize": 3})
 
 
 def test_limit_depth_equals_numpys_mask_and_product():
@@ -90,3 +102,73 @@ def test_limit_depth_equals_numpys_mask_and_product():
         limit_depth(got, min_rho, fb, got_d)
         np.testing.assert_array_equal(got.view(np.uint32), want.view(np.uint32))
         np.testing.assert_array_equal(got_d.view(np.uint32), want_d.view(np.uint32))
+
+
+@pytest.mark.parametrize("pairs", ["horizontal", "vertical", "both"])
+def test_the_scenario_refuses_exactly_the_ranges_no_matcher_can_search(pairs):
+    # the scenario's check (read before any work) and the matchers' own
+    # (check_range on pair_ranges) agree on every stereo geometry tried
+    from bumperlab.errors import ScenarioError
+    from bumperlab.scenario import parse_scenario
+    from bumperlab.stereo.constraints import check_range
+    from bumperlab.stereo.methods import SEARCH_MAX_DISTANCE_M, pair_ranges
+    from bumperlab.stereo.synthetic import planted_capture
+
+    refused = accepted = 0
+    for focal, lr, ul, zmin in [(500.0, 0.2, None, 1.0), (2000.0, 0.5, None, 1.0),
+                                (2000.0, 0.5, None, 1.92), (2000.0, 0.5, None, 1.91),
+                                (1000.0, 0.1, 1.0, 1.0), (8000.0, 0.3, 0.05, 4.8),
+                                (20000.0, 10.0, None, 100.0 - 1e-6)]:
+        entry = {"kind": "trinocular", "pairs": pairs, "focal_px": focal, "baseline_m": lr,
+                 "min_distance_m": zmin, "max_distance_m": 100.0}
+        if ul is not None:
+            entry["vertical_baseline_m"] = ul
+        try:
+            parse_scenario({"version": 1, "name": "x", "sensors": [entry]})
+            ok_scenario = True
+        except ScenarioError as exc:
+            assert "disparities" in str(exc) and "min_distance_m" in str(exc)
+            ok_scenario = False
+        cap, _ = planted_capture((32, 32), [Layer(1, seed=1)], focal_px=focal, baseline_m=lr,
+                                 vertical_baseline_m=ul)
+        ranges = pair_ranges(cap, min_distance_m=zmin, max_distance_m=SEARCH_MAX_DISTANCE_M)
+        used = {"horizontal": ranges[:1], "vertical": ranges[1:], "both": ranges}[pairs]
+        try:
+            for r in used:
+                check_range(*r)
+            ok_matcher = True
+        except ValueError:
+            ok_matcher = False
+        assert ok_scenario == ok_matcher, (focal, lr, ul, zmin)
+        refused += not ok_scenario
+        accepted += ok_scenario
+    assert refused and accepted
+
+
+def test_method_options_split_the_post_steps_from_the_methods_own():
+    from bumperlab.stereo.methods import method_options
+
+    sparse, dense = METHODS["sparse-edge"], METHODS["dense"]
+    opts, fuse_kw, support, fill = method_options(
+        sparse, {"block_size": 7, "min_edge_angle": 0.3, "span_fill_m": 0.5, "max_slope": 0.2})
+    assert opts == {"block_size": 7, "min_edge_angle": 0.3}       # gated: the angle goes too
+    assert fuse_kw == {"min_edge_angle": 0.3} and support == sparse.min_support > 0
+    assert fill == {"span_fill_m": 0.5, "max_slope": 0.2}
+    opts, fuse_kw, support, fill = method_options(dense, {"min_edge_angle": 0.3})
+    assert opts == {} and support == 0 and fill == {"span_fill_m": 0.0}
+
+
+def test_get_method_refuses_unknown_names_and_entries_that_are_no_method():
+    from bumperlab.stereo.middlebury import eval_methods
+    from bumperlab.stereo.registry import get_method, register_method
+
+    assert get_method("dense") is METHODS["dense"]
+    with pytest.raises(ValueError, match="unknown stereo method 'sgm'; one of sparse-edge"):
+        get_method("sgm")
+    with pytest.raises(TypeError, match="expected a Method"):
+        register_method("not-a-method", 3)
+    with STEREO_METHODS.patched("not-a-method", "math:pi"):
+        assert "not-a-method" in eval_methods()
+        with pytest.raises(TypeError, match="not a Method"):
+            get_method("not-a-method")
+    assert eval_methods() == (*METHOD_NAMES, "opencv-bm", "opencv-sgbm")
