@@ -220,7 +220,7 @@ def _bilinear_wrap(data, offset, size, s, t):
     return (a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, inline="always", fastmath=True)
 def sample_texture(data, offsets, sizes, tex, px, py, pz, nx, ny, nz, scale_m, footprint,
                    contrast):
     """Texture ``tex`` of an atlas at one world point (compiled; see
@@ -251,8 +251,9 @@ def sample_texture(data, offsets, sizes, tex, px, py, pz, nx, ny, nz, scale_m, f
 
     Notes
     -----
-    The shading kernels inline this function; numba's on-disk cache does not
-    notice when it changes, so delete ``world/__pycache__`` after editing it.
+    Inlined into the kernels that call it (a call passes every array field
+    and costs a quarter of the lookup); numba's on-disk cache does not notice
+    when it changes, so delete ``world/__pycache__`` after editing it.
     """
     ax = abs(nx)
     ay = abs(ny)
