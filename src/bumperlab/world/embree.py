@@ -18,7 +18,9 @@ gain on camera rays.
 Buffers follow Embree 4's layouts (``rtcore_ray.h``): a ray is 12 words
 (origin, tnear, direction, time, tfar, mask, id, flags), a hit follows it
 (normal, u, v, primID, geomID, instID); a packet stores each word for its 8
-lanes in a row. Buffers are aligned to 64 bytes (:func:`aligned_buffer`).
+lanes in a row. Kernels keep them in scratch arrays their caller makes
+(:func:`scratch`), aligned to 64 bytes, and fill them through raw pointers
+(:mod:`bumperlab.world.pointers`).
 """
 
 from __future__ import annotations
@@ -31,11 +33,9 @@ from functools import lru_cache
 
 import numba
 import numpy as np
-from llvmlite import ir
-from numba import types
-from numba.extending import intrinsic
 
 from bumperlab.errors import BumperlabError
+from bumperlab.world.pointers import aligned_pointer, call3, call4
 
 #: Embree's "no geometry" id (primID and geomID of a miss).
 INVALID_ID = 0xFFFFFFFF
@@ -81,7 +81,7 @@ def library() -> ctypes.CDLL:
         paths = _candidates()
     except ImportError as exc:
         raise BumperlabError("embreex is not installed: ray casting needs Embree "
-                             "(pip install 'embreex>=4.3')") from exc
+                             "(pip install 'embreex>=4.4')") from exc
     for path in paths:
         try:
             lib = ctypes.CDLL(path)
@@ -102,11 +102,12 @@ def library() -> ctypes.CDLL:
             fn.restype, fn.argtypes = res, args
         return lib
     raise BumperlabError("no Embree 4 library found beside embreex (tried "
-                         f"{', '.join(paths) or 'nothing'}); pip install 'embreex>=4.3'")
+                         f"{', '.join(paths) or 'nothing'}); pip install 'embreex>=4.4'")
 
 
 def function_address(name: str) -> int:
-    """Address of an Embree function, for :func:`call3` / :func:`call4`.
+    """Address of an Embree function, for the kernels
+    (:func:`bumperlab.world.pointers.call3` / ``call4``).
 
     Parameters
     ----------
@@ -172,93 +173,97 @@ class EmbreeScene:
             lib.rtcReleaseDevice(self._device)
 
 
-# -- calls from compiled code --------------------------------------------------
-def _void_call(n_args):
-    def typer(typingctx, fn, *args):
-        if not all(isinstance(a, types.Integer) for a in (fn, *args)):
-            return None
+# -- queries from compiled code -------------------------------------------------
+def scratch() -> tuple[np.ndarray, np.ndarray]:
+    """Scratch space of one kernel call that queries Embree (one per call, so
+    threads never share it).
 
-        def codegen(context, builder, sig, llargs):
-            i64 = ir.IntType(64)
-            fnty = ir.FunctionType(ir.VoidType(), [i64] * n_args)
-            target = builder.inttoptr(llargs[0], fnty.as_pointer())
-            builder.call(target, [builder.zext(a, i64) if a.type.width < 64 else a
-                                  for a in llargs[1:]])
-            return context.get_dummy_value()
-
-        return types.void(fn, *args), codegen
-    return typer
-
-
-@intrinsic
-def call3(typingctx, fn, a, b, c):
-    """Call the C function at address ``fn`` as ``void fn(a, b, c)`` (pointers
-    and handles as 64-bit integers)."""
-    return _void_call(3)(typingctx, fn, a, b, c)
-
-
-@intrinsic
-def call4(typingctx, fn, a, b, c, d):
-    """Call the C function at address ``fn`` as ``void fn(a, b, c, d)``."""
-    return _void_call(4)(typingctx, fn, a, b, c, d)
+    Returns
+    -------
+    words : (8 * RAYHIT_WORDS + 16,) float32
+        Room for an aligned ray-hit or 8-ray packet.
+    mask : (24,) int32
+        Room for an aligned packet lane mask.
+    """
+    return np.zeros(8 * RAYHIT_WORDS + 16, np.float32), np.zeros(8 + 16, np.int32)
 
 
 @numba.njit(cache=True, inline="always")
-def aligned_buffer(words):
-    """A float32 buffer, the word offset where its 64-byte aligned part
-    starts, and its uint32 view."""
-    buf = np.zeros(words + 16, np.float32)
-    base = ((64 - buf.ctypes.data % 64) % 64) // 4
-    return buf, base, buf.view(np.uint32)
+def set_ray(fp, up, at, stride, ox, oy, oz, dx, dy, dz, tfar):
+    """Write one ray (Embree frame, float32) at word ``at`` of a buffer
+    (pointers ``fp`` / ``up`` as float32 / uint32) whose words of one ray lie
+    ``stride`` apart (1 for a single ray, 8 in a packet)."""
+    fp[at] = ox
+    fp[at + stride] = oy
+    fp[at + 2 * stride] = oz
+    fp[at + 3 * stride] = 0.0
+    fp[at + 4 * stride] = dx
+    fp[at + 5 * stride] = dy
+    fp[at + 6 * stride] = dz
+    fp[at + 7 * stride] = 0.0
+    fp[at + 8 * stride] = tfar
+    up[at + 9 * stride] = INVALID_ID   # mask: every geometry
+    up[at + 10 * stride] = 0
+    up[at + 11 * stride] = 0
 
 
 @numba.njit(cache=True, inline="always")
-def set_ray(buf, ubuf, at, stride, ox, oy, oz, dx, dy, dz, tfar):
-    """Write one ray (Embree frame, float32) at word ``at`` of a buffer whose
-    words of one ray lie ``stride`` apart (1 for a single ray, 8 in a packet)."""
-    buf[at] = ox
-    buf[at + stride] = oy
-    buf[at + 2 * stride] = oz
-    buf[at + 3 * stride] = 0.0
-    buf[at + 4 * stride] = dx
-    buf[at + 5 * stride] = dy
-    buf[at + 6 * stride] = dz
-    buf[at + 7 * stride] = 0.0
-    buf[at + 8 * stride] = tfar
-    ubuf[at + 9 * stride] = INVALID_ID   # mask: every geometry
-    ubuf[at + 10 * stride] = 0
-    ubuf[at + 11 * stride] = 0
+def packet(words, mask):
+    """An 8-ray packet in scratch space (:func:`scratch`) with the words no
+    query changes set (tnear, time, mask, id, flags): pointers to its words
+    (float32) and to its lane mask (int32); :func:`set_lane` fills a ray."""
+    fp = aligned_pointer(words, np.float32)
+    up = aligned_pointer(words, np.uint32)
+    for lane in range(8):
+        set_ray(fp, up, lane, 8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return fp, aligned_pointer(mask, np.int32)
 
 
 @numba.njit(cache=True, inline="always")
-def intersect1(fn, scene, buf, ubuf, base, ox, oy, oz, dx, dy, dz, tfar):
-    """First hit of one ray (float32, Embree frame): ``(primID or -1, tfar)``."""
-    set_ray(buf, ubuf, base, 1, ox, oy, oz, dx, dy, dz, tfar)
+def set_lane(fp, lane, ox, oy, oz, dx, dy, dz, tfar):
+    """Origin, direction and length of one ray of a packet (float32, Embree
+    frame)."""
+    fp[lane] = ox
+    fp[lane + 8] = oy
+    fp[lane + 16] = oz
+    fp[lane + 32] = dx
+    fp[lane + 40] = dy
+    fp[lane + 48] = dz
+    fp[lane + 8 * TFAR] = tfar
+
+
+@numba.njit(cache=True, inline="always")
+def occluded8(fn, scene, fp, vp):
+    """Occlusion query of a packet (lanes whose mask is -1); a lane's tfar
+    (``fp[lane + 8 * TFAR]``) becomes -inf where something is in the way."""
+    call4(fn, vp, scene, fp, 0)
+
+
+@numba.njit(cache=True, inline="always")
+def intersect1(fn, scene, fp, up, ox, oy, oz, dx, dy, dz, tfar):
+    """First hit of one ray (float32, Embree frame) in aligned scratch words:
+    ``(primID or -1, tfar)``."""
+    set_ray(fp, up, 0, 1, ox, oy, oz, dx, dy, dz, tfar)
     for w in range(_PRIM_ID, RAYHIT_WORDS):
-        ubuf[base + w] = INVALID_ID
-    call3(fn, scene, buf.ctypes.data + 4 * base, 0)
-    prim = ubuf[base + _PRIM_ID]
-    return (-1 if prim == INVALID_ID else np.int64(prim)), buf[base + TFAR]
-
-
-@numba.njit(cache=True, inline="always")
-def occluded8(fn, scene, buf, base, valid, vbase):
-    """Occlusion query of the packet in ``buf`` (lanes where ``valid`` is -1);
-    a lane's tfar becomes -inf where it is occluded."""
-    call4(fn, valid.ctypes.data + 4 * vbase, scene, buf.ctypes.data + 4 * base, 0)
+        up[w] = INVALID_ID
+    call3(fn, scene, fp, 0)
+    prim = up[_PRIM_ID]
+    return (-1 if prim == INVALID_ID else np.int64(prim)), fp[TFAR]
 
 
 @numba.njit(cache=True, nogil=True)
-def first_hits(fn, scene, origins, directions, shift, scale):
+def first_hits(fn, scene, origins, directions, shift, scale, words):
     """primID (-1: miss) and Embree's tfar (float32, Embree units) of world
-    rays, float64 in, converted as embreex's callers do."""
+    rays, float64 in, converted as embreex's callers do; ``words`` from
+    :func:`scratch`."""
     n = directions.shape[0]
     prim = np.empty(n, np.int64)
     tfar = np.empty(n, np.float32)
-    buf, base, ubuf = aligned_buffer(RAYHIT_WORDS)
+    fp = aligned_pointer(words, np.float32)
+    up = aligned_pointer(words, np.uint32)
     for i in range(n):
         prim[i], tfar[i] = intersect1(
-            fn, scene, buf, ubuf, base, np.float32((origins[i, 0] - shift[0]) * scale),
+            fn, scene, fp, up, np.float32((origins[i, 0] - shift[0]) * scale),
             np.float32((origins[i, 1] - shift[1]) * scale),
             np.float32((origins[i, 2] - shift[2]) * scale), np.float32(directions[i, 0]),
             np.float32(directions[i, 1]), np.float32(directions[i, 2]), np.float32(1e37))
@@ -266,23 +271,21 @@ def first_hits(fn, scene, origins, directions, shift, scale):
 
 
 @numba.njit(cache=True, nogil=True)
-def occluded_rays(fn, scene, o32, d32, t32):
+def occluded_rays(fn, scene, o32, d32, t32, words, mask):
     """Occlusion of rays already in the Embree frame, in packets of 8:
-    ``True`` where something lies within ``t32``."""
+    ``True`` where something lies within ``t32``; scratch from :func:`scratch`."""
     n = d32.shape[0]
     out = np.zeros(n, np.bool_)
-    buf, base, ubuf = aligned_buffer(8 * RAY_WORDS)
-    valid = np.zeros(8 + 16, np.int32)
-    vbase = ((64 - valid.ctypes.data % 64) % 64) // 4
+    fp, vp = packet(words, mask)
     for s in range(0, n, 8):
         m = min(8, n - s)
         for lane in range(8):
-            valid[vbase + lane] = -1 if lane < m else 0
+            vp[lane] = -1 if lane < m else 0
             if lane < m:
                 i = s + lane
-                set_ray(buf, ubuf, base + lane, 8, o32[i, 0], o32[i, 1], o32[i, 2], d32[i, 0],
-                        d32[i, 1], d32[i, 2], t32[i])
-        occluded8(fn, scene, buf, base, valid, vbase)
+                set_lane(fp, lane, o32[i, 0], o32[i, 1], o32[i, 2], d32[i, 0], d32[i, 1],
+                         d32[i, 2], t32[i])
+        occluded8(fn, scene, fp, vp)
         for lane in range(m):
-            out[s + lane] = buf[base + TFAR * 8 + lane] < 0
+            out[s + lane] = fp[lane + 8 * TFAR] < 0
     return out

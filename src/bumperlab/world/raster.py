@@ -14,12 +14,14 @@ between them. The distance is the one :meth:`Scene.cast` computes (against
 the triangle's plane, the same expression), so where both pick the same
 triangle the hit is the same to the last bit. They may pick differently
 only where two answers are equally right: a ray within float32 precision of
-an edge, or two coplanar surfaces at one depth (measured: a few rays in 10⁵,
-see the tests and docs/decisions).
+an edge, or two coplanar surfaces at one depth, where this keeps the first
+triangle and Embree either (measured on the presets: 0.005-0.03 % of the
+rays; docs/decisions/007-render-speed.md).
 
 The image is cut into tiles of :data:`TILE_PX` pixels; a triangle goes into
-the tiles its projected bounding box touches, and skips a tile whose corner
-rays show that no ray of the tile can be inside all three edges.
+the tiles its projected bounding box touches, skips a tile whose corner rays
+show that no ray of the tile can be inside all three edges, and in each row
+tests only the columns between its edges (:func:`_row_span`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from bumperlab.world.pointers import data_pointer
 from bumperlab.world.scene import Hits
 from bumperlab.world.threads import map_ray_chunks
 
@@ -39,7 +42,7 @@ _NEAR_M = 1e-9
 
 #: Pixels added around a projected bounding box and a tile's corner rays
 #: (rounding of the projection and of the ray directions).
-_MARGIN_PX = 1.0
+_MARGIN_PX = 0.01
 
 
 @numba.njit(cache=True)
@@ -50,10 +53,13 @@ def _cross(ax, ay, az, bx, by, bz):
 @numba.njit(cache=True)
 def _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy, row0, row1,
            width):
-    """Per triangle: edge normals, plane numerator and pixel bounding box
-    (rows clipped to ``[row0, row1)``); ``box[f, 0] > box[f, 1]`` when unseen."""
+    """Per triangle: edge normals, plane numerator, pixel bounding box (rows
+    clipped to ``[row0, row1)``; ``box[f, 0] > box[f, 1]`` when unseen) and
+    the edges as lines ``A u + B v + C >= 0`` of the image (pixels) inside
+    which the triangle lies in front of the camera."""
     nf = faces.shape[0]
     edges = np.empty((nf, 9))
+    lines = np.zeros((nf, 9))
     num = np.empty(nf)
     box = np.empty((nf, 4), np.int64)
     rel = np.empty((3, 3))
@@ -75,6 +81,14 @@ def _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy, row0,
             a, b = k, (k + 1) % 3
             ex, ey, ez = _cross(rel[a, 0], rel[a, 1], rel[a, 2], rel[b, 0], rel[b, 1], rel[b, 2])
             edges[f, 3 * k], edges[f, 3 * k + 1], edges[f, 3 * k + 2] = ex, ey, ez
+            # a ray hits in front where every edge has the sign of num
+            sign = 1.0 if num[f] > 0 else -1.0
+            la = sign * (ex * R[0, 0] + ey * R[1, 0] + ez * R[2, 0]) / fx
+            lb = sign * (ex * R[0, 1] + ey * R[1, 1] + ez * R[2, 1]) / fy
+            lines[f, 3 * k] = la
+            lines[f, 3 * k + 1] = lb
+            lines[f, 3 * k + 2] = (sign * (ex * R[0, 2] + ey * R[1, 2] + ez * R[2, 2])
+                                   - la * cx - lb * cy)
         # optical frame, clipped in front of the camera plane
         m = 0
         umin, umax, vmin, vmax = np.inf, -np.inf, np.inf, -np.inf
@@ -112,13 +126,36 @@ def _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy, row0,
         box[f, 1] = min(int(np.floor(r_hi)), row1 - 1)
         box[f, 2] = max(int(np.ceil(c_lo)), 0)
         box[f, 3] = min(int(np.floor(c_hi)), width - 1)
-    return edges, num, box
+    return edges, num, box, lines
+
+
+@numba.njit(cache=True, inline="always")
+def _row_span(lines, f, r, ca, cb):
+    """Columns of row ``r`` (within ``[ca, cb]``) whose pixels can hold a ray
+    inside triangle ``f`` (pointer to the (f, 9) lines; any ray of the pixel
+    square, with a margin): ``(first, last)``, empty when first > last."""
+    v_lo = r - 0.5 - _MARGIN_PX
+    v_hi = r + 0.5 + _MARGIN_PX
+    u_lo, u_hi = ca - 1.0, cb + 1.0
+    for k in range(3):
+        la, lb, lc = lines[9 * f + 3 * k], lines[9 * f + 3 * k + 1], lines[9 * f + 3 * k + 2]
+        c = lc + max(lb * v_lo, lb * v_hi)      # the row's best v for this edge
+        if la > 0.0:
+            u_lo = max(u_lo, -c / la)
+        elif la < 0.0:
+            u_hi = min(u_hi, -c / la)
+        elif c < 0.0:
+            return 1, 0
+    if not u_lo <= u_hi:
+        return 1, 0
+    return (max(ca, int(np.ceil(u_lo - 0.5 - _MARGIN_PX))),
+            min(cb, int(np.floor(u_hi + 0.5 + _MARGIN_PX))))
 
 
 @numba.njit(cache=True)
-def _corner_rays(R, fx, fy, cx, cy, r0, r1, c0, c1):
-    """(4, 3) unnormalised world directions of a pixel rectangle's corners."""
-    out = np.empty((4, 3))
+def _corner_rays(R, fx, fy, cx, cy, r0, r1, c0, c1, out):
+    """(4, 3) unnormalised world directions of a pixel rectangle's corners,
+    into ``out``."""
     k = 0
     for v in (r0 - 0.5 - _MARGIN_PX, r1 + 0.5 + _MARGIN_PX):
         for u in (c0 - 0.5 - _MARGIN_PX, c1 + 0.5 + _MARGIN_PX):
@@ -126,19 +163,20 @@ def _corner_rays(R, fx, fy, cx, cy, r0, r1, c0, c1):
             for j in range(3):
                 out[k, j] = R[j, 0] * x + R[j, 1] * y + R[j, 2]
             k += 1
-    return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _misses_tile(edges, f, corners):
     """True when no ray through the tile can be inside all three edges: one
-    edge is positive and another negative at all four corners."""
+    edge is positive and another negative at all four corners (pointers to
+    the (f, 9) edges and the (4, 3) corner rays)."""
     pos, neg = False, False
     for k in range(3):
         lo, hi = np.inf, -np.inf
+        e = 9 * f + 3 * k
         for c in range(4):
-            s = (edges[f, 3 * k] * corners[c, 0] + edges[f, 3 * k + 1] * corners[c, 1]
-                 + edges[f, 3 * k + 2] * corners[c, 2])
+            s = (edges[e] * corners[3 * c] + edges[e + 1] * corners[3 * c + 1]
+                 + edges[e + 2] * corners[3 * c + 2])
             lo, hi = min(lo, s), max(hi, s)
         pos = pos or lo > 0.0
         neg = neg or hi < 0.0
@@ -151,7 +189,7 @@ def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, face
     """First hits of the rays of rows ``[row0, row1)`` (``dirs`` holds just
     those, raster order, ``spp`` per pixel): the fields of :class:`Hits` and
     the hit triangle (-1: none)."""
-    edges, num, box = _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy,
+    edges, num, box, lines = _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy,
                              row0, row1, width)
     n = dirs.shape[0]
     best_t = np.full(n, np.inf)
@@ -168,6 +206,7 @@ def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, face
     for k in range(n_tr * n_tc):
         start[k + 1] += start[k]
     fill = start[:-1].copy()
+    corners_all = np.empty((4, 3))
     binned = np.empty(start[-1], np.int64)
     for f in range(faces.shape[0]):
         if box[f, 0] <= box[f, 1] and box[f, 2] <= box[f, 3]:
@@ -175,28 +214,32 @@ def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, face
                 for b in range(box[f, 2] // TILE_PX, box[f, 3] // TILE_PX + 1):
                     binned[fill[a * n_tc + b]] = f
                     fill[a * n_tc + b] += 1
+    ep = data_pointer(edges)       # no reference counting in the loops below
+    lp = data_pointer(lines)
+    cp = data_pointer(corners_all)
     for a in range(n_tr):
         tr0 = row0 + a * TILE_PX
         tr1 = min(tr0 + TILE_PX, row1) - 1
         for b in range(n_tc):
             tc0 = b * TILE_PX
             tc1 = min(tc0 + TILE_PX, width) - 1
-            corners = _corner_rays(R, fx, fy, cx, cy, tr0, tr1, tc0, tc1)
+            _corner_rays(R, fx, fy, cx, cy, tr0, tr1, tc0, tc1, corners_all)
             for k in range(start[a * n_tc + b], start[a * n_tc + b + 1]):
                 f = binned[k]
-                if _misses_tile(edges, f, corners):
+                if _misses_tile(ep, f, cp):
                     continue
                 ra, rb = max(box[f, 0], tr0), min(box[f, 1], tr1)
                 ca, cb = max(box[f, 2], tc0), min(box[f, 3], tc1)
-                e = edges[f]
+                e = 9 * f
                 nx, ny, nz = face_normals[f, 0], face_normals[f, 1], face_normals[f, 2]
                 for r in range(ra, rb + 1):
-                    for i in range(((r - row0) * width + ca) * spp,
-                                   ((r - row0) * width + cb + 1) * spp):
+                    c_first, c_last = _row_span(lp, f, r, ca, cb)
+                    for i in range(((r - row0) * width + c_first) * spp,
+                                   ((r - row0) * width + c_last + 1) * spp):
                         dx, dy, dz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
-                        s0 = e[0] * dx + e[1] * dy + e[2] * dz
-                        s1 = e[3] * dx + e[4] * dy + e[5] * dz
-                        s2 = e[6] * dx + e[7] * dy + e[8] * dz
+                        s0 = ep[e] * dx + ep[e + 1] * dy + ep[e + 2] * dz
+                        s1 = ep[e + 3] * dx + ep[e + 4] * dy + ep[e + 5] * dz
+                        s2 = ep[e + 6] * dx + ep[e + 7] * dy + ep[e + 8] * dz
                         if not ((s0 >= 0.0 and s1 >= 0.0 and s2 >= 0.0)
                                 or (s0 <= 0.0 and s1 <= 0.0 and s2 <= 0.0)):
                             continue
@@ -262,8 +305,11 @@ def camera_first_hits(scene, camera, T_world_camera: np.ndarray, directions: np.
     if scene._face_normals is None or n_rows == 0:
         return scene.cast(T[:3, 3], d)
     R, origin = np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3])
-    verts = np.ascontiguousarray(scene.mesh.vertices, np.float64)
-    faces = np.ascontiguousarray(scene.mesh.faces, np.int64)
+    mesh = scene._cache.get("raster")
+    if mesh is None:
+        mesh = scene._cache["raster"] = (np.array(scene.mesh.vertices, np.float64),
+                                         np.array(scene.mesh.faces, np.int64))
+    verts, faces = mesh
 
     def run(sl):
         # whole rows: the chunk boundaries rounded to rows the same way on both sides

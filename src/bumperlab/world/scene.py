@@ -29,6 +29,7 @@ from trimesh.ray import ray_pyembree
 
 from bumperlab.errors import BumperlabError
 from bumperlab.world import embree
+from bumperlab.world.pointers import aligned_pointer
 from bumperlab.world.threads import map_ray_chunks, ray_threads, set_ray_threads
 
 __all__ = ["RAY_BACKEND", "Material", "PointLight", "Hits", "SceneObject", "Scene",
@@ -153,21 +154,23 @@ def _build_intersector(mesh: trimesh.Trimesh):
 
 @numba.njit(cache=True, nogil=True)
 def _first_hits(fn, handle, origins, directions, shift, scale, face_normals, face_v0,
-                tri_material):
+                tri_material, words):
     """Cast each ray (Embree, float32) and resolve its hit in float64: the hit
-    triangle, distance, point, ray-facing normal and material."""
+    triangle, distance, point, ray-facing normal and material (``words``:
+    :func:`embree.scratch`)."""
     n = directions.shape[0]
     tri = np.full(n, -1, np.int64)
     t = np.full(n, np.inf)
     points = np.full((n, 3), np.nan)
     normals = np.full((n, 3), np.nan)
     material = np.full(n, -1, np.int32)
-    buf, base, ubuf = embree.aligned_buffer(embree.RAYHIT_WORDS)
+    fp = aligned_pointer(words, np.float32)
+    up = aligned_pointer(words, np.uint32)
     for i in range(n):
         ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
         dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
         f, tfar = embree.intersect1(
-            fn, handle, buf, ubuf, base, np.float32((ox - shift[0]) * scale),
+            fn, handle, fp, up, np.float32((ox - shift[0]) * scale),
             np.float32((oy - shift[1]) * scale), np.float32((oz - shift[2]) * scale),
             np.float32(dx), np.float32(dy), np.float32(dz), np.float32(1e37))
         if f < 0:
@@ -195,7 +198,7 @@ def _first_hits(fn, handle, origins, directions, shift, scale, face_normals, fac
 
 
 @numba.njit(cache=True, nogil=True)
-def _occluded(fn, handle, origins, directions, max_distance, shift, scale):
+def _occluded(fn, handle, origins, directions, max_distance, shift, scale, words, mask):
     """Occlusion of world rays up to ``max_distance`` (metres), in Embree's
     frame, packets of 8."""
     n = directions.shape[0]
@@ -207,7 +210,7 @@ def _occluded(fn, handle, origins, directions, max_distance, shift, scale):
             o32[i, j] = (origins[i, j] - shift[j]) * scale
             d32[i, j] = directions[i, j]
         t32[i] = max_distance[i] * scale
-    return embree.occluded_rays(fn, handle, o32, d32, t32)
+    return embree.occluded_rays(fn, handle, o32, d32, t32, words, mask)
 
 
 @dataclass
@@ -329,7 +332,7 @@ class Scene:
                     np.full((n, 3), np.nan), np.full(n, -1, np.int32))
         return _first_hits(self._embree.intersect1, self._embree.handle, origins, directions,
                            self._shift, self._scale, self._face_normals, self._face_v0,
-                           self._tri_material)
+                           self._tri_material, embree.scratch()[0])
 
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> Hits:
         """Cast rays and return their first hits.
@@ -405,7 +408,8 @@ class Scene:
 
         def run(sl):
             return _occluded(self._embree.occluded8, self._embree.handle, origins[sl],
-                             directions[sl], dists[sl], self._shift, self._scale)
+                             directions[sl], dists[sl], self._shift, self._scale,
+                             *embree.scratch())
 
         return np.concatenate(map_ray_chunks(run, n))
 

@@ -42,8 +42,9 @@ import numba
 import numpy as np
 
 from bumperlab.world import embree
+from bumperlab.world.pointers import data_pointer
 from bumperlab.world.scene import Hits, Scene, map_ray_chunks
-from bumperlab.world.textures import sample_texture, texture_atlas
+from bumperlab.world.textures import texture_at, texture_atlas
 
 #: Shadow and reflection rays start this far off the surface (metres): far
 #: above Embree's float32 error (a few micrometres in our scenes), far below
@@ -68,6 +69,7 @@ _MAX_FOOTPRINT_STRETCH = 8.0
 
 # columns of the per-scene material table
 _ALBEDO, _IR, _SPEC, _SHIN, _MIRROR, _TSCALE, _TEX = range(7)
+_COLUMNS = 7
 
 
 def _tables(scene: Scene):
@@ -76,7 +78,7 @@ def _tables(scene: Scene):
     if cached is None:
         names = tuple(sorted({m.texture for m in scene.materials
                               if m.texture not in (None, "plain")}))
-        mat = np.zeros((len(scene.materials) + 1, 7))
+        mat = np.zeros((len(scene.materials) + 1, _COLUMNS))
         mat[:, _TEX] = -1
         for k, m in enumerate(scene.materials):
             mat[k, :6] = (m.albedo, m.ir_albedo, m.specular, m.shininess, m.mirror,
@@ -89,12 +91,14 @@ def _tables(scene: Scene):
 
 
 @numba.njit(cache=True, inline="always")
-def _rho(mat, data, offsets, sizes, m, col, contrast, px, py, pz, nx, ny, nz, footprint):
-    rho = mat[m, col]
-    tex = int(mat[m, _TEX])
+def _rho(mat, data, offsets, sizes, levels, m, col, contrast, px, py, pz, nx, ny, nz,
+         footprint):
+    # raw pointers (mat: _COLUMNS per material; texture_at for the rest)
+    rho = mat[m * _COLUMNS + col]
+    tex = int(mat[m * _COLUMNS + _TEX])
     if tex >= 0:
-        rho *= sample_texture(data, offsets, sizes, tex, px, py, pz, nx, ny, nz,
-                              mat[m, _TSCALE], footprint, contrast)
+        rho *= texture_at(data, offsets, sizes, levels, tex, px, py, pz, nx, ny, nz,
+                          mat[m * _COLUMNS + _TSCALE], footprint, contrast)
     return min(max(rho, 0.0), 1.0)
 
 
@@ -103,6 +107,8 @@ def _albedo_kernel(points, normals, material, mat, data, offsets, sizes, footpri
                    contrast):
     n = points.shape[0]
     out = np.zeros(n)
+    mp, dp, op, sp = (data_pointer(mat), data_pointer(data), data_pointer(offsets),
+                      data_pointer(sizes))
     for i in range(n):
         m = material[i]
         if m < 0:
@@ -110,7 +116,7 @@ def _albedo_kernel(points, normals, material, mat, data, offsets, sizes, footpri
         f = 0.0
         if footprint.shape[0] > 0:
             f = footprint[i] if footprint.shape[0] > 1 else footprint[0]
-        out[i] = _rho(mat, data, offsets, sizes, m, col, contrast, points[i, 0],
+        out[i] = _rho(mp, dp, op, sp, offsets.shape[1], m, col, contrast, points[i, 0],
                       points[i, 1], points[i, 2], normals[i, 0], normals[i, 1],
                       normals[i, 2], f)
     return out
@@ -162,7 +168,7 @@ def albedo_at(scene: Scene, hits: Hits, band: str = "visible", *,
 @numba.njit(cache=True, nogil=True, fastmath=True)
 def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
            pixel_angle, lamp_pos, lamp_int, ambient, max_shadow, min_fraction, reflections,
-           occluded8, handle, shift, scale, offset):
+           occluded8, handle, shift, scale, offset, words, mask):
     """Radiance of each hit without its mirror term, and its Fresnel weight.
 
     Per hit: the ambient and every lamp (diffuse + highlight); the (up to)
@@ -179,9 +185,10 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
     slot_w = np.zeros((8, 2))
     count = np.zeros(8, np.int64)
     blocked = np.zeros((8, 2), np.bool_)
-    buf, base, ubuf = embree.aligned_buffer(8 * embree.RAY_WORDS)
-    valid = np.zeros(8 + 16, np.int32)
-    vbase = ((64 - valid.ctypes.data % 64) % 64) // 4
+    fp, vp = embree.packet(words, mask)
+    mp, dp, op, sp = (data_pointer(mat), data_pointer(data), data_pointer(offsets),
+                      data_pointer(sizes))
+    levels = offsets.shape[1]
     for g in range(0, m, 8):
         gn = min(8, m - g)
         for j in range(gn):
@@ -195,7 +202,7 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
             if pixel_angle > 0.0:
                 f = distance[i] * pixel_angle * min(1.0 / max(cos_i, 1e-6),
                                                     _MAX_FOOTPRINT_STRETCH)
-            r = _rho(mat, data, offsets, sizes, k_m, _ALBEDO, 1.0, px, py, pz, nx, ny, nz, f)
+            r = _rho(mp, dp, op, sp, levels, k_m, _ALBEDO, 1.0, px, py, pz, nx, ny, nz, f)
             r0 = mat[k_m, _MIRROR]
             fr = 0.0
             if reflections and r0 > 0.0:
@@ -261,21 +268,20 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
                             dy = lamp_pos[k, 1] - oy
                             dz = lamp_pos[k, 2] - oz
                             r = np.sqrt(dx * dx + dy * dy + dz * dz)
-                            embree.set_ray(buf, ubuf, base + j, 8,
-                                           np.float32((ox - shift[0]) * scale),
-                                           np.float32((oy - shift[1]) * scale),
-                                           np.float32((oz - shift[2]) * scale),
-                                           np.float32(dx / r), np.float32(dy / r),
-                                           np.float32(dz / r), np.float32((r - offset) * scale))
-                valid[vbase + j] = lane
+                            embree.set_lane(fp, j, np.float32((ox - shift[0]) * scale),
+                                            np.float32((oy - shift[1]) * scale),
+                                            np.float32((oz - shift[2]) * scale),
+                                            np.float32(dx / r), np.float32(dy / r),
+                                            np.float32(dz / r), np.float32((r - offset) * scale))
+                vp[j] = lane
                 used = used or lane != 0
             if not used:
                 continue
-            embree.occluded8(occluded8, handle, buf, base, valid, vbase)
+            embree.occluded8(occluded8, handle, fp, vp)
             for j in range(gn):
                 for s in range(count[j]):
                     if slot_lamp[j, s] == k:
-                        blocked[j, s] = buf[base + embree.TFAR * 8 + j] < 0
+                        blocked[j, s] = fp[j + 8 * embree.TFAR] < 0
         for j in range(gn):
             for s in range(count[j]):
                 if not blocked[j, s]:
@@ -330,7 +336,7 @@ def _shade(scene: Scene, points, normals, dirs, material, distance, *, pixel_ang
                        float(pixel_angle_rad or 0.0), lamp_pos, lamp_int, float(scene.ambient),
                        MAX_SHADOW_LAMPS if shadows else 0, SHADOW_MIN_FRACTION, reflections,
                        scene._embree.occluded8, scene._embree.handle, shift, scale,
-                       SURFACE_OFFSET_M)
+                       SURFACE_OFFSET_M, *embree.scratch())
     if reflections and fres.any():
         mirror, org, refl = _mirror_rays(points, normals, dirs, fres, SURFACE_OFFSET_M)
         h2 = scene.cast(org, refl)
