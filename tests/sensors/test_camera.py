@@ -297,3 +297,13 @@ def test_render_radiance_is_the_cast_and_shading_of_its_rays():
     assert slow.std() > 0.05
     assert (fast == slow).mean() > 0.99
     np.testing.assert_allclose(fast, slow, atol=0.05)
+
+
+@pytest.mark.parametrize("samples", [1, 4, 9, 16])
+def test_pixel_means_are_numpy_means_to_the_bit(samples):
+    from bumperlab.sensors.camera import _pixel_means
+
+    rng = np.random.default_rng(samples)
+    rays = rng.random(12 * 10 * samples) * rng.choice([1e-3, 1.0, 1e3], 12 * 10 * samples)
+    np.testing.assert_array_equal(_pixel_means(rays, 12, 10),
+                                  rays.reshape(12, 10, samples).mean(axis=2))

@@ -250,13 +250,17 @@ def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, face
                         if 0.0 < t < best_t[i]:
                             best_t[i] = t
                             tri[i] = f
-    points = np.full((n, 3), np.nan)
-    normals = np.full((n, 3), np.nan)
-    material = np.full(n, -1, np.int32)
+    points = np.empty((n, 3))     # filled below, ray by ray (no second pass)
+    normals = np.empty((n, 3))
+    material = np.empty(n, np.int32)
     ox, oy, oz = origin[0], origin[1], origin[2]
     for i in range(n):
         f = tri[i]
         if f < 0:
+            for a in range(3):
+                points[i, a] = np.nan
+                normals[i, a] = np.nan
+            material[i] = -1
             continue
         tt = best_t[i]
         dx, dy, dz = dirs[i, 0], dirs[i, 1], dirs[i, 2]

@@ -165,6 +165,23 @@ def albedo_at(scene: Scene, hits: Hits, band: str = "visible", *,
 
 
 # -- shading kernels -----------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def _power(x, exponent):
+    """``x ** exponent``; by squaring when the exponent is a whole number
+    below 1024 (every material's shininess: a few multiplications, not a
+    ``pow`` call; the same to ~1e-15)."""
+    n = int(exponent)
+    if n != exponent or n < 0 or n >= 1024:
+        return x ** exponent
+    out = 1.0
+    while n:
+        if n & 1:
+            out *= x
+        x *= x
+        n >>= 1
+    return out
+
+
 @numba.njit(cache=True, nogil=True, fastmath=True)
 def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
            pixel_angle, lamp_pos, lamp_int, ambient, max_shadow, min_fraction, reflections,
@@ -232,7 +249,7 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
                     if hn2 > 0.0:
                         nh = (hx * nx + hy * ny + hz * nz) / np.sqrt(hn2)
                         if nh > 0.0:
-                            wk += ks * nh ** shin * e
+                            wk += ks * _power(nh, shin) * e
                 total += wk
                 if wk > w1:
                     b2, w2 = b1, w1
@@ -396,11 +413,10 @@ def _shade_hits(scene, hits, directions, travelled, *, pixel_angle_rad, shadows,
     if len(idx) == 0:
         return out
     if len(idx) == len(hit):  # every ray hit: no packing
-        out[:] = _shade(scene, hits.points, hits.normals, np.ascontiguousarray(directions),
-                        hits.material.astype(np.int64), hits.distance + travelled,
-                        pixel_angle_rad=pixel_angle_rad, shadows=shadows,
-                        reflections=reflections)
-        return out
+        return _shade(scene, hits.points, hits.normals, np.ascontiguousarray(directions),
+                      hits.material, hits.distance + travelled if np.any(travelled)
+                      else hits.distance, pixel_angle_rad=pixel_angle_rad, shadows=shadows,
+                      reflections=reflections)
     travelled = travelled[idx] if np.ndim(travelled) else travelled
     out[idx] = _shade(scene, hits.points[idx], hits.normals[idx], directions[idx],
                       hits.material[idx].astype(np.int64), hits.distance[idx] + travelled,
