@@ -285,11 +285,12 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
                             dy = lamp_pos[k, 1] - oy
                             dz = lamp_pos[k, 2] - oz
                             r = np.sqrt(dx * dx + dy * dy + dz * dz)
+                            inv = 1.0 / r     # (float32 directions: as dx / r)
                             embree.set_lane(fp, j, np.float32((ox - shift[0]) * scale),
                                             np.float32((oy - shift[1]) * scale),
                                             np.float32((oz - shift[2]) * scale),
-                                            np.float32(dx / r), np.float32(dy / r),
-                                            np.float32(dz / r), np.float32((r - offset) * scale))
+                                            np.float32(dx * inv), np.float32(dy * inv),
+                                            np.float32(dz * inv), np.float32((r - offset) * scale))
                 vp[j] = lane
                 used = used or lane != 0
             if not used:
