@@ -174,18 +174,24 @@ class EmbreeScene:
 
 
 # -- queries from compiled code -------------------------------------------------
-def scratch() -> tuple[np.ndarray, np.ndarray]:
+def scratch(packets: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Scratch space of one kernel call that queries Embree (one per call, so
     threads never share it).
 
+    Parameters
+    ----------
+    packets : int
+        8-ray packets it must hold (at least one).
+
     Returns
     -------
-    words : (8 * RAYHIT_WORDS + 16,) float32
-        Room for an aligned ray-hit or 8-ray packet.
-    mask : (24,) int32
-        Room for an aligned packet lane mask.
+    words : (8 * RAYHIT_WORDS * packets + 16,) float32
+        Room for an aligned ray-hit or the packets, one after the other.
+    mask : (8 * packets + 16,) int32
+        Room for the packets' aligned lane masks.
     """
-    return np.zeros(8 * RAYHIT_WORDS + 16, np.float32), np.zeros(8 + 16, np.int32)
+    k = max(1, int(packets))
+    return np.zeros(8 * RAYHIT_WORDS * k + 16, np.float32), np.zeros(8 * k + 16, np.int32)
 
 
 @numba.njit(cache=True, inline="always")
@@ -208,21 +214,26 @@ def set_ray(fp, up, at, stride, ox, oy, oz, dx, dy, dz, tfar):
 
 
 @numba.njit(cache=True, inline="always")
-def packet(words, mask):
-    """An 8-ray packet in scratch space (:func:`scratch`) with the words no
-    query changes set (tnear, time, mask, id, flags): pointers to its words
-    (float32) and to its lane mask (int32); :func:`set_lane` fills a ray."""
+def packets(words, mask, n):
+    """``n`` 8-ray packets in scratch space (:func:`scratch`), each
+    ``8 * RAY_WORDS`` words after the last, with the words no query changes
+    set (tnear, time, mask, id, flags) and every lane off: pointers to the
+    words (float32) and to the lane masks (int32, 8 a packet);
+    :func:`set_lane` fills a ray."""
     fp = aligned_pointer(words, np.float32)
     up = aligned_pointer(words, np.uint32)
-    for lane in range(8):
-        set_ray(fp, up, lane, 8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    return fp, aligned_pointer(mask, np.int32)
+    vp = aligned_pointer(mask, np.int32)
+    for lane in range(8 * max(n, 1)):
+        set_ray(fp, up, (lane // 8) * 8 * RAY_WORDS + lane % 8, 8, 0.0, 0.0, 0.0, 0.0, 0.0,
+                0.0, 0.0)
+        vp[lane] = 0
+    return fp, vp
 
 
 @numba.njit(cache=True, inline="always")
 def set_lane(fp, lane, ox, oy, oz, dx, dy, dz, tfar):
     """Origin, direction and length of one ray of a packet (float32, Embree
-    frame)."""
+    frame); ``lane``: the packet's first word plus the lane."""
     fp[lane] = ox
     fp[lane + 8] = oy
     fp[lane + 16] = oz
@@ -234,8 +245,9 @@ def set_lane(fp, lane, ox, oy, oz, dx, dy, dz, tfar):
 
 @numba.njit(cache=True, inline="always")
 def occluded8(fn, scene, fp, vp):
-    """Occlusion query of a packet (lanes whose mask is -1); a lane's tfar
-    (``fp[lane + 8 * TFAR]``) becomes -inf where something is in the way."""
+    """Occlusion query of a packet (pointer or address ``fp``; lanes whose
+    mask at ``vp`` is -1); a lane's tfar (``fp[lane + 8 * TFAR]``) becomes
+    -inf where something is in the way."""
     call4(fn, vp, scene, fp, 0)
 
 
@@ -276,7 +288,7 @@ def occluded_rays(fn, scene, o32, d32, t32, words, mask):
     ``True`` where something lies within ``t32``; scratch from :func:`scratch`."""
     n = d32.shape[0]
     out = np.zeros(n, np.bool_)
-    fp, vp = packet(words, mask)
+    fp, vp = packets(words, mask, 1)
     for s in range(0, n, 8):
         m = min(8, n - s)
         for lane in range(8):

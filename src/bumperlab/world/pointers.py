@@ -49,6 +49,18 @@ def aligned_pointer(typingctx, arr, dtype):
     return types.CPointer(dtype.dtype)(arr, dtype), codegen
 
 
+@intrinsic
+def address(typingctx, ptr):
+    """The address a pointer holds, as an integer (compiled code only)."""
+    if not isinstance(ptr, types.CPointer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.ptrtoint(args[0], ir.IntType(64))
+
+    return types.uint64(ptr), codegen
+
+
 def _void_call(n_args):
     def typer(typingctx, fn, *args):
         if not all(isinstance(a, (types.Integer, types.CPointer)) for a in (fn, *args)):

@@ -42,7 +42,7 @@ import numba
 import numpy as np
 
 from bumperlab.world import embree
-from bumperlab.world.pointers import data_pointer
+from bumperlab.world.pointers import address, data_pointer
 from bumperlab.world.scene import Hits, Scene, map_ray_chunks
 from bumperlab.world.textures import texture_at, texture_atlas
 
@@ -70,6 +70,7 @@ _MAX_FOOTPRINT_STRETCH = 8.0
 # columns of the per-scene material table
 _ALBEDO, _IR, _SPEC, _SHIN, _MIRROR, _TSCALE, _TEX = range(7)
 _COLUMNS = 7
+_PACKET = 8 * embree.RAY_WORDS      # words of one packet in the scratch space
 
 
 def _tables(scene: Scene):
@@ -193,7 +194,8 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
     ``min_fraction`` of the total. Hits go in groups of 8, and each lamp that
     a hit of the group tests gets one packet (lane j: hit j) for Embree's
     ``rtcOccluded8`` (address ``occluded8``, scene ``handle``): the rays of a
-    packet run to one lamp from neighbouring points."""
+    packet run to one lamp from neighbouring points. Scratch: ``words`` and
+    ``mask`` from :func:`embree.scratch` for ``len(lamp_pos)`` packets."""
     m = points.shape[0]
     nl = lamp_pos.shape[0]
     out = np.empty(m)
@@ -201,8 +203,10 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
     slot_lamp = np.zeros((8, 2), np.int64)
     slot_w = np.zeros((8, 2))
     count = np.zeros(8, np.int64)
-    blocked = np.zeros((8, 2), np.bool_)
-    fp, vp = embree.packet(words, mask)
+    lamp_used = np.zeros(nl, np.bool_)
+    used = np.zeros(nl, np.int64)
+    n_used = 0
+    fp, vp = embree.packets(words, mask, nl)
     mp, dp, op, sp = (data_pointer(mat), data_pointer(data), data_pointer(offsets),
                       data_pointer(sizes))
     levels = offsets.shape[1]
@@ -269,41 +273,44 @@ def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
                     c = 2
             count[j] = c
             out[i] = total - slot_w[j, 0] - slot_w[j, 1]
-        for k in range(nl):
-            used = False
-            for j in range(8):
-                lane = 0
-                if j < gn:
-                    for s in range(count[j]):
-                        if slot_lamp[j, s] == k:
-                            lane = -1
-                            i = g + j
-                            ox = points[i, 0] + offset * normals[i, 0]
-                            oy = points[i, 1] + offset * normals[i, 1]
-                            oz = points[i, 2] + offset * normals[i, 2]
-                            dx = lamp_pos[k, 0] - ox
-                            dy = lamp_pos[k, 1] - oy
-                            dz = lamp_pos[k, 2] - oz
-                            r = np.sqrt(dx * dx + dy * dy + dz * dz)
-                            inv = 1.0 / r     # (float32 directions: as dx / r)
-                            embree.set_lane(fp, j, np.float32((ox - shift[0]) * scale),
-                                            np.float32((oy - shift[1]) * scale),
-                                            np.float32((oz - shift[2]) * scale),
-                                            np.float32(dx * inv), np.float32(dy * inv),
-                                            np.float32(dz * inv), np.float32((r - offset) * scale))
-                vp[j] = lane
-                used = used or lane != 0
-            if not used:
+            if c == 0:
                 continue
-            embree.occluded8(occluded8, handle, fp, vp)
-            for j in range(gn):
-                for s in range(count[j]):
-                    if slot_lamp[j, s] == k:
-                        blocked[j, s] = fp[j + 8 * embree.TFAR] < 0
+            # shadow rays from just off the surface: lane j of each lamp's packet
+            ox = points[i, 0] + offset * normals[i, 0]
+            oy = points[i, 1] + offset * normals[i, 1]
+            oz = points[i, 2] + offset * normals[i, 2]
+            ex = np.float32((ox - shift[0]) * scale)
+            ey = np.float32((oy - shift[1]) * scale)
+            ez = np.float32((oz - shift[2]) * scale)
+            for s in range(c):
+                k = slot_lamp[j, s]
+                dx = lamp_pos[k, 0] - ox
+                dy = lamp_pos[k, 1] - oy
+                dz = lamp_pos[k, 2] - oz
+                r = np.sqrt(dx * dx + dy * dy + dz * dz)
+                inv = 1.0 / r     # (float32 directions: as dx / r)
+                embree.set_lane(fp, k * _PACKET + j, ex, ey, ez, np.float32(dx * inv),
+                                np.float32(dy * inv), np.float32(dz * inv),
+                                np.float32((r - offset) * scale))
+                vp[8 * k + j] = -1
+                if not lamp_used[k]:
+                    lamp_used[k] = True
+                    used[n_used] = k
+                    n_used += 1
+        for u in range(n_used):
+            k = used[u]
+            embree.occluded8(occluded8, handle, address(fp) + 4 * k * _PACKET,
+                             address(vp) + 32 * k)
         for j in range(gn):
             for s in range(count[j]):
-                if not blocked[j, s]:
+                if fp[slot_lamp[j, s] * _PACKET + j + 8 * embree.TFAR] >= 0:   # got through
                     out[g + j] += slot_w[j, s]
+        for u in range(n_used):
+            k = used[u]
+            lamp_used[k] = False
+            for j in range(8):
+                vp[8 * k + j] = 0
+        n_used = 0
     return out, fres
 
 
@@ -354,7 +361,7 @@ def _shade(scene: Scene, points, normals, dirs, material, distance, *, pixel_ang
                        float(pixel_angle_rad or 0.0), lamp_pos, lamp_int, float(scene.ambient),
                        MAX_SHADOW_LAMPS if shadows else 0, SHADOW_MIN_FRACTION, reflections,
                        scene._embree.occluded8, scene._embree.handle, shift, scale,
-                       SURFACE_OFFSET_M, *embree.scratch())
+                       SURFACE_OFFSET_M, *embree.scratch(len(lamp_pos)))
     if reflections and fres.any():
         mirror, org, refl = _mirror_rays(points, normals, dirs, fres, SURFACE_OFFSET_M)
         h2 = scene.cast(org, refl)
