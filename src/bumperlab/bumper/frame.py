@@ -10,6 +10,8 @@ from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, V
 from bumperlab.bumper.coverage import measured_end_faults, reach_x_m
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
+from bumperlab.bumper.floor_disparity import (floor_disparities, floor_faults,
+                                              floor_unjudged_reason)
 from bumperlab.bumper.floor_gap import floor_gap
 from bumperlab.bumper.freshness import decision_age_faults
 from bumperlab.bumper.image_checks import frame_image_faults
@@ -57,7 +59,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     4. Clusters and the decision (:func:`~bumperlab.bumper.decision.decide`).
     5. Missing floor in the path (a drop-off, :func:`~bumperlab.bumper.floor_gap.floor_gap`):
        STOP in the stop zone, else at least SLOW.
-    6. With a ``clock``: the frame's age when the decision is made
+    6. A camera rig's depth scale against the floor the mount expects
+       (:mod:`~bumperlab.bumper.floor_disparity`): off, STOP; the floor in
+       view but not seen well enough to judge, at least SLOW.
+    7. With a ``clock``: the frame's age when the decision is made
        (:func:`~bumperlab.bumper.freshness.decision_age_faults`).
 
     Parameters
@@ -79,7 +84,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     monitor : FaultMonitor, optional
         This sensor's monitor (keep one per sensor across frames).
     images : optional
-        The images the cloud came from, for the monitor's image checks.
+        The images the cloud came from, for the image checks (with or
+        without a monitor) and, for a camera rig's capture, the floor check.
     min_cluster_points, min_cluster_extent_m, voxel_m
         See :mod:`bumperlab.bumper.cluster`.
     floor_margin_m : float
@@ -177,6 +183,12 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                  max_age_s=float(detector_latency_s) + 2.0 * period)
     if faults:
         return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
+    # a rig's depth scale against the floor the mount expects (a camera turned
+    # about its pair's epipolar direction biases every depth)
+    floors = floor_disparities(images, floor_height_m=prior_height_m)
+    faults = floor_faults(floors)
+    if faults:
+        return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
 
     stop_length = from_vehicle(vehicle_cfg, detector_latency_s=detector_latency_s,
                                frame_rate_hz=frame_rate_hz)
@@ -240,6 +252,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                   "clear path")
     if decision.decision is Decision.CLEAR and gap is not None:
         decision = gap                 # a drop-off in the slow zone
+    unjudged = floor_unjudged_reason(floors)
+    if decision.decision is Decision.CLEAR and unjudged:
+        # SLOW, not STOP: a floor too plain or too glossy to judge is no fault
+        # of the sensor; its depths are unverified, not known to be wrong
+        decision = BumperDecision(Decision.SLOW, None, 0, unjudged)
     if decision.decision is Decision.CLEAR and planar:
         reason = _scan_plane_reason(volume, crossing, prior_height_m)
         if reason:
