@@ -20,3 +20,4 @@ def test_bench_reports_the_contract_keys_on_a_given_capture():
     assert "post" in res["frame_stages_ms"]
     # the bumper's calibration-health check is timed on the same images
     assert res["calibration_check_ms"] > 0
+    assert res["floor_check_ms"] > 0

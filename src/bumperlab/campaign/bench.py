@@ -90,11 +90,14 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
         ``frame_stages_ms``, ``calibration_check_ms`` (the bumper's
         calibration-health check of the same images,
         :func:`~bumperlab.bumper.calibration.calibration_faults`, timed
+        apart), ``floor_check_ms`` (the floor's disparity against the mount,
+        :func:`~bumperlab.bumper.floor_disparity.floor_disparities`, timed
         apart), ``repeats``, ``scene`` (what the images show).
     """
     import cv2
 
     from bumperlab.bumper.calibration import calibration_faults
+    from bumperlab.bumper.floor_disparity import floor_disparities
     from bumperlab.stereo.methods import (DEFAULT_DISTANCES_M, SEARCH_MAX_DISTANCE_M,
                                           match_capture, pair_ranges)
     from bumperlab.stereo.middlebury import single_thread
@@ -112,12 +115,13 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
                                  max_distance_m=SEARCH_MAX_DISTANCE_M)
     bm = cv2.StereoBM_create(numDisparities=num, blockSize=BM_BLOCK_SIZE)
     bm.setMinDisparity(dmin)
-    frame_ms, bm_ms, stages, calib_ms = [], [], [], []
+    frame_ms, bm_ms, stages, calib_ms, floor_ms = [], [], [], [], []
     runs = max(1, repeats)
     with single_thread():
         match_capture(capture, method=method, pairs="both", post=post)  # warm-up / JIT
         bm.compute(left, right)
         calibration_faults(capture)
+        floor_disparities(capture)
         for _ in range(runs):
             t0 = time.perf_counter()
             res = match_capture(capture, method=method, pairs="both", post=post)
@@ -126,6 +130,8 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
             t2 = time.perf_counter()
             calibration_faults(capture)   # the bumper's per-frame calibration check
             t3 = time.perf_counter()
+            floor_disparities(capture)    # the bumper's per-frame floor check
+            floor_ms.append((time.perf_counter() - t3) * 1e3)
             frame_ms.append((t1 - t0) * 1e3)
             bm_ms.append((t2 - t1) * 1e3)
             calib_ms.append((t3 - t2) * 1e3)
@@ -139,6 +145,7 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
             "frame_stages_ms": {k: round(float(np.median([s[k] for s in stages])), 3)
                                 for k in stages[0]},
             "calibration_check_ms": round(float(np.median(calib_ms)), 3),
+            "floor_check_ms": round(float(np.median(floor_ms)), 3),
             "repeats": runs, "scene": scene}
 
 
