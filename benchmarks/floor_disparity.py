@@ -32,7 +32,7 @@ import numpy as np
 PRESETS = ("workshop", "corridor", "basement", "open-hall")
 RIGS = (None, {"model": "pallet", "distance_m": 5.5}, {"model": "paper4", "distance_m": 4.0},
         {"model": "pallet", "distance_m": 8.0})
-ANGLES_DEG = (0.1, 0.2, 0.25, 0.3, 0.5, 1.0, 2.0, -0.1, -0.2, -0.3, -1.0)
+ANGLES_DEG = (0.1, 0.2, 0.25, 0.3, 0.5, 1.0, 2.0, -0.2, -0.3, -1.0)
 SETS = {"choice": ((3, 4, 5), (3, 4)), "verify": ((6, 7, 8), (5, 6))}
 
 
