@@ -91,16 +91,30 @@ def one_row(preset, seed, kind, rig, drift) -> dict:
             "after": out.decision.decision.value, "after_reason": out.decision.reason,
             "pairs": [{"pair": f.pair, "offset_px": f.offset_px, "se_px": f.se_px,
                        "tiles": f.tiles, "inliers": f.inliers, "rows": f.rows,
-                       "tolerance_px": f.tolerance_px, "judged": f.judged} for f in floors]}
+                       "tolerance_px": f.tolerance_px} for f in floors]}
 
 
-def run(which, path):
+def judge(row):
+    """The row's pairs as FloorDisparity (the current gates), and the decision
+    with the check from the one without it (what bumper_decision does)."""
+    from bumperlab.bumper.floor_disparity import FloorDisparity, floor_unvouched_reason
+
+    keys = ("pair", "offset_px", "se_px", "tiles", "inliers", "rows", "tolerance_px")
+    floors = [FloorDisparity(*(p[k] for k in keys)) for p in row["pairs"]]
+    if any(f.fault for f in floors):
+        return floors, "stop"
+    if row["before"] == "clear" and floor_unvouched_reason(floors):
+        return floors, "slow"
+    return floors, row["before"]
+
+
+def run(which, path, only=None):
     path = Path(path)
     done = set()
     if path.exists():
         done = {json.loads(line)["tag"] for line in path.read_text().splitlines() if line}
     for job in jobs(which):
-        if tag(*job) in done:
+        if tag(*job) in done or (only and only not in tag(*job)):
             continue
         row = one_row(*job)
         row["set"] = which
@@ -110,36 +124,43 @@ def run(which, path):
 
 
 def _cell(row):
-    marks = []
-    for p in row["pairs"]:
-        fault = p["judged"] and abs(p["offset_px"]) > p["tolerance_px"]
-        marks.append(f"{p['offset_px']:+.1f}" + ("!" if fault else "" if p["judged"] else "?"))
-    return "/".join(marks) + f" {row['before'][0].upper()}→{row['after'][0].upper()}"
+    marks = [f"{f.offset_px:+.1f}" + ("!" if f.fault else "" if f.vouches else
+                                       "~" if f.judged else "?") for f in row["floors"]]
+    letter = {"stop": "S", "slow": "L", "clear": "C"}
+    return "/".join(marks) + f" {letter[row['before']]}→{letter[row['after']]}"
 
 
 def summary(path):
     rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line]
+    stale = 0
+    for r in rows:
+        r["floors"], after = judge(r)
+        stale += after != r["after"]
+        r["after"] = after
+    if stale:
+        print(f"({stale} rows were run with other gates; their decisions are judged again)")
     for which in SETS:
         rs = [r for r in rows if r["set"] == which]
         if not rs:
             continue
         healthy = [r for r in rs if r["yaw_deg"] == 0.0]
         print(f"\n## {which}: healthy ({len(healthy)} frames)\n")
-        print("| preset | pair | judged | largest \\|offset\\|, px | largest SE, px "
+        print("| preset | pair | judged | vouch | largest \\|offset\\|, px | largest SE, px "
               "| smallest inlier share | tolerance, px |")
-        print("|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|")
         for preset in PRESETS:
             for pair in ("Left–Right", "Up–Left"):
-                ps = [p for r in healthy if r["preset"] == preset for p in r["pairs"]
-                      if p["pair"] == pair]
-                if not ps:
+                fs = [f for r in healthy if r["preset"] == preset for f in r["floors"]
+                      if f.pair == pair]
+                if not fs:
                     continue
-                j = [p for p in ps if p["judged"]]
-                big = max((abs(p["offset_px"]) for p in j), default=float("nan"))
-                se = max((p["se_px"] for p in j), default=float("nan"))
-                share = min((p["inliers"] / p["tiles"] for p in j), default=float("nan"))
-                print(f"| {preset} | {pair} | {len(j)}/{len(ps)} | {big:.2f} | {se:.2f} | "
-                      f"{share:.2f} | {ps[0]['tolerance_px']:.2f} |")
+                j = [f for f in fs if f.judged]
+                big = max((abs(f.offset_px) for f in j), default=float("nan"))
+                se = max((f.se_px for f in j), default=float("nan"))
+                share = min((f.inliers / f.tiles for f in j), default=float("nan"))
+                print(f"| {preset} | {pair} | {len(j)}/{len(fs)} | "
+                      f"{sum(f.vouches for f in fs)}/{len(fs)} | {big:.2f} | {se:.2f} | "
+                      f"{share:.2f} | {fs[0].tolerance_px:.2f} |")
         changed = {}
         for r in healthy:
             changed.setdefault((r["before"], r["after"]), []).append(r["tag"])
@@ -151,7 +172,8 @@ def summary(path):
             continue
         angles = sorted({r["yaw_deg"] for r in drift})
         print(f"\n## {which}: drifted, pallet at 5.5 m (cell: offset per pair, px; "
-              "! fault, ? not judged; decision without → with the check)\n")
+              "! fault, ~ judged but too near the tolerance to vouch, ? not judged; "
+              "decision without → with the check: S stop, L slow, C clear)\n")
         print("| preset | sensor | seed | " + " | ".join(f"{a:+g}°" for a in angles) + " |")
         print("|---|---|---|" + "---|" * len(angles))
         for preset in PRESETS:
@@ -217,6 +239,7 @@ def main():
     ap.add_argument("--summary")
     ap.add_argument("--official", action="store_true")
     ap.add_argument("--cost", action="store_true")
+    ap.add_argument("--only", help="run only the jobs whose tag holds this")
     a = ap.parse_args()
     if a.summary:
         summary(a.summary)
@@ -225,7 +248,7 @@ def main():
     elif a.cost:
         cost()
     else:
-        run(a.set, a.out)
+        run(a.set, a.out, a.only)
 
 
 if __name__ == "__main__":

@@ -114,10 +114,10 @@ def test_a_healthy_rigs_floor_lies_where_the_mount_says():
         floors = fd.floor_disparities(_capture(kind))
         assert [f.pair for f in floors] == ["Left–Right", "Up–Left"][:len(floors)]
         for f in floors:
-            assert f.judged and abs(f.offset_px) < 0.2, f
+            assert f.judged and f.vouches and abs(f.offset_px) < 0.2, f
             # 1° of pitch at 0.9 m: f·B·tan 1° / h = 500·0.2·0.01746 / 0.9 = 1.94 px
             assert f.tolerance_px == pytest.approx(1.94, abs=0.02)
-        assert fd.floor_faults(floors) == [] and fd.floor_unjudged_reason(floors) is None
+        assert fd.floor_faults(floors) == [] and fd.floor_unvouched_reason(floors) is None
 
 
 @pytest.mark.parametrize("kind, drift, expect", [
@@ -142,21 +142,40 @@ def test_a_small_turn_within_the_mounts_pitch_tolerance_is_no_fault():
     # 0.15° of yaw: 1.31 px, less than 1° of pitch gives (1.94 px)
     floors = fd.floor_disparities(_capture("stereo", [{"camera": "right", "yaw_deg": 0.15}]))
     assert floors[0].judged and floors[0].offset_px == pytest.approx(-1.31, abs=0.3)
-    assert fd.floor_faults(floors) == []
+    assert fd.floor_faults(floors) == [] and floors[0].vouches
+
+
+def test_a_floor_near_the_tolerance_neither_faults_nor_vouches():
+    def floor(offset, se, inliers=30, tiles=50, rows=4):
+        return fd.FloorDisparity("Left–Right", offset, se, tiles, inliers, rows, 1.94)
+
+    assert floor(-2.0, 0.1).fault and not floor(-2.0, 0.1).vouches
+    # −1.80 ± 0.10 px: inside 1.94 px, but 2 standard errors reach 2.00 px
+    near = floor(-1.80, 0.10)
+    assert near.judged and not near.fault and not near.vouches
+    reason = fd.floor_unvouched_reason([near])
+    assert "-1.80 ± 0.10 px" in reason and "not by 2 standard errors" in reason
+    assert floor(-1.70, 0.10).vouches and fd.floor_unvouched_reason([floor(-1.7, 0.1)]) is None
+    # too few tiles, rows, share or too scattered: not judged either way
+    for f in (floor(-3.0, 0.1, inliers=11), floor(-3.0, 0.1, rows=2),
+              floor(-3.0, 0.1, inliers=12, tiles=60), floor(-3.0, 0.36)):
+        assert not f.judged and not f.fault and not f.vouches
+    # one pair that vouches is enough (the pairs' agreement is the other check's)
+    assert fd.floor_unvouched_reason([floor(0.1, 0.05), floor(0.0, 0.0, inliers=0)]) is None
 
 
 def test_a_plain_floor_cannot_be_judged_and_a_floor_out_of_view_does_not_apply():
     floors = fd.floor_disparities(_capture("stereo", plain=True))
     assert floors[0].tiles > 20 and not floors[0].judged
-    reason = fd.floor_unjudged_reason(floors)
-    assert "not seen well enough" in reason and "cannot vouch" in reason
+    reason = fd.floor_unvouched_reason(floors)
+    assert "floor tiles agree" in reason and "cannot vouch" in reason
     # a rig looking up (identity poses: the camera's z is the vehicle's up)
     cam = PinholeCamera.from_focal(640, 480, 500.0)
     img = np.full((480, 640), 128, np.uint8)
     up = StereoCapture(images={k: CameraImage(img, cam, np.eye(4)) for k in ("left", "right")},
                        baseline_lr_m=0.2)
     floors = fd.floor_disparities(up)
-    assert [f.tiles for f in floors] == [0] and fd.floor_unjudged_reason(floors) is None
+    assert [f.tiles for f in floors] == [0] and fd.floor_unvouched_reason(floors) is None
     assert fd.floor_disparities({"left": img}) == [] and fd.floor_disparities(None) == []
 
 
@@ -176,4 +195,4 @@ def test_the_bumper_stops_for_a_floor_off_the_mount_and_slows_for_one_it_cannot_
     d = _decide(_capture("stereo", [{"camera": "right", "yaw_deg": 0.3}]))
     assert d.decision is Decision.STOP and "Left–Right floor disparity" in d.reason
     d = _decide(_capture("stereo", plain=True))
-    assert d.decision is Decision.SLOW and "not seen well enough" in d.reason
+    assert d.decision is Decision.SLOW and "does not confirm the depth scale" in d.reason

@@ -20,7 +20,7 @@ calls the pair miscalibrated when that offset is beyond what a pitch of the
 mount by :data:`~bumperlab.bumper.floor.MAX_TILT_DEG` (the floor fit's
 tolerance) would give. A floor in view but not seen well enough to judge (too
 little texture, a mirror-like floor) cannot vouch for the depth scale:
-:func:`floor_unjudged_reason`. Values: docs/decisions/001-calibration-health.md.
+:func:`floor_unvouched_reason`. Values: docs/decisions/001-calibration-health.md.
 """
 
 from __future__ import annotations
@@ -55,7 +55,11 @@ MIN_FLOOR_ROWS = 3
 #: gives tiles that agree on nothing) ...
 MIN_FLOOR_SHARE = 0.25
 #: ... and with a standard error of at most this, pixels.
-MAX_FLOOR_SE_PX = 0.25
+MAX_FLOOR_SE_PX = 0.35
+#: A judged floor vouches for the depth scale when its offset lies inside the
+#: tolerance by this many standard errors; nearer the tolerance it is not
+#: known to lie on either side.
+VOUCH_SIGMAS = 2.0
 
 _PAIRS = (("right", "Left–Right", "baseline_lr_m"), ("up", "Up–Left", "baseline_lu_m"))
 
@@ -96,6 +100,17 @@ class FloorDisparity:
         return (self.inliers >= MIN_FLOOR_TILES and self.rows >= MIN_FLOOR_ROWS
                 and self.inliers >= MIN_FLOOR_SHARE * self.tiles
                 and bool(self.se_px <= MAX_FLOOR_SE_PX))
+
+    @property
+    def fault(self) -> bool:
+        """Judged, and beyond the tolerance."""
+        return self.judged and bool(abs(self.offset_px) > self.tolerance_px)
+
+    @property
+    def vouches(self) -> bool:
+        """Judged, and inside the tolerance by :data:`VOUCH_SIGMAS` standard errors."""
+        return self.judged and bool(abs(self.offset_px) + VOUCH_SIGMAS * self.se_px
+                                    <= self.tolerance_px)
 
 
 def floor_homography(camera, T_left: np.ndarray, T_partner: np.ndarray, *,
@@ -354,12 +369,13 @@ def floor_faults(floors) -> list[str]:
             f"standard error {f.se_px:.2f} px; a {MAX_TILT_DEG:g}° pitch gives "
             f"{f.tolerance_px:.2f} px): depths biased {'near' if f.offset_px > 0 else 'far'}, "
             "calibration lost (a camera turned about the epipolar direction)"
-            for f in floors if f.judged and abs(f.offset_px) > f.tolerance_px]
+            for f in floors if f.fault]
 
 
-def floor_unjudged_reason(floors) -> str | None:
-    """Why a rig's CLEAR cannot vouch for the path: its floor was in view but
-    not seen well enough to check the depth scale; None otherwise.
+def floor_unvouched_reason(floors) -> str | None:
+    """Why a rig's CLEAR cannot vouch for the path: the floor in view does not
+    show its depth scale right (not seen well enough, or too near the
+    tolerance to tell); None otherwise.
 
     Parameters
     ----------
@@ -368,16 +384,20 @@ def floor_unjudged_reason(floors) -> str | None:
     Returns
     -------
     str or None
-        None when a pair was judged, or when no pair sees the floor at all
+        None when a pair vouches, or when no pair sees the floor at all
         (``tiles == 0``: the check does not apply to the mount).
     """
     seen = [f for f in floors if f.tiles > 0]
-    if not seen or any(f.judged for f in seen):
+    if not seen or any(f.vouches for f in seen):
         return None
-    what = "; ".join(f"{f.pair} {f.inliers} of {f.tiles} tiles agree"
-                     + (f" (standard error {f.se_px:.2f} px)" if np.isfinite(f.se_px) else "")
-                     for f in seen)
-    return (f"the floor in view is not seen well enough to check the depth scale against the "
-            f"mount ({what}; at least {MIN_FLOOR_TILES} and {MIN_FLOOR_SHARE:.0%} on "
-            f"{MIN_FLOOR_ROWS} rows, standard error at most {MAX_FLOOR_SE_PX:g} px): it cannot "
-            "vouch for a clear path")
+
+    def why(f):
+        if f.judged:
+            return (f"{f.pair} {f.offset_px:+.2f} ± {f.se_px:.2f} px, within "
+                    f"{f.tolerance_px:.2f} px but not by {VOUCH_SIGMAS:g} standard errors")
+        se = f", standard error {f.se_px:.2f} px" if np.isfinite(f.se_px) else ""
+        return (f"{f.pair}: {f.inliers} of {f.tiles} floor tiles agree on {f.rows} rows{se} "
+                f"(judged with {MIN_FLOOR_TILES} and {MIN_FLOOR_SHARE:.0%} on {MIN_FLOOR_ROWS} "
+                f"rows, at most {MAX_FLOOR_SE_PX:g} px)")
+    return ("the floor in view does not confirm the depth scale against the mount ("
+            + "; ".join(why(f) for f in seen) + "): it cannot vouch for a clear path")

@@ -11,7 +11,7 @@ from bumperlab.bumper.coverage import measured_end_faults, reach_x_m
 from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
 from bumperlab.bumper.floor_disparity import (floor_disparities, floor_faults,
-                                              floor_unjudged_reason)
+                                              floor_unvouched_reason)
 from bumperlab.bumper.floor_gap import floor_gap
 from bumperlab.bumper.freshness import decision_age_faults
 from bumperlab.bumper.image_checks import frame_image_faults
@@ -61,7 +61,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
        STOP in the stop zone, else at least SLOW.
     6. A camera rig's depth scale against the floor the mount expects
        (:mod:`~bumperlab.bumper.floor_disparity`): off, STOP; the floor in
-       view but not seen well enough to judge, at least SLOW.
+       view but not confirming it, at least SLOW.
     7. With a ``clock``: the frame's age when the decision is made
        (:func:`~bumperlab.bumper.freshness.decision_age_faults`).
 
@@ -252,11 +252,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                                   "clear path")
     if decision.decision is Decision.CLEAR and gap is not None:
         decision = gap                 # a drop-off in the slow zone
-    unjudged = floor_unjudged_reason(floors)
-    if decision.decision is Decision.CLEAR and unjudged:
+    unvouched = floor_unvouched_reason(floors)
+    if decision.decision is Decision.CLEAR and unvouched:
         # SLOW, not STOP: a floor too plain or too glossy to judge is no fault
         # of the sensor; its depths are unverified, not known to be wrong
-        decision = BumperDecision(Decision.SLOW, None, 0, unjudged)
+        decision = BumperDecision(Decision.SLOW, None, 0, unvouched)
     if decision.decision is Decision.CLEAR and planar:
         reason = _scan_plane_reason(volume, crossing, prior_height_m)
         if reason:
