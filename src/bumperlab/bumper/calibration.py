@@ -8,7 +8,9 @@ vertically by f·tan θ (2.6 px at 0.3°, f = 500 px), rolling it by θ by up to
 (column) matchers then search the wrong line and the cloud thins out unseen
 (the rendered paper4 rig's mean TPR falls below 0.8 from 0.1–0.2° of pitch
 or yaw). No epipolar-preserving drift (Right's yaw, Up's pitch) is visible
-this way: those shift the disparities alone, i.e. bias the depths.
+this way: those shift the disparities alone, i.e. bias the depths (the
+pairs' agreement, :mod:`~bumperlab.bumper.disparity_agreement`, and the
+floor, :mod:`~bumperlab.bumper.floor_disparity`, judge them).
 
 :func:`epipolar_offsets` tracks corners of the Left image into each partner
 with pyramidal Lucas–Kanade (a 2-D search, not bound to the epipolar line;

@@ -10,8 +10,9 @@ ratio of the pairs' f·B (d_LR / fB_LR = d_UL / fB_LU, whatever its depth), so
 calibration check already measured (no new image pass) and
 :func:`disparity_faults` calls the rig miscalibrated when their robust
 difference exceeds :data:`MAX_DISPARITY_DISAGREEMENT_PX`. Both cameras
-turned so that the two shifts agree (Right yawed and Up pitched alike) stay
-unseen. Values: ``docs/decisions/001-calibration-health.md``.
+turned so that the two shifts agree (Right yawed and Up pitched alike) are
+left to the floor (:mod:`~bumperlab.bumper.floor_disparity`). Values:
+``docs/decisions/001-calibration-health.md``.
 """
 
 from __future__ import annotations

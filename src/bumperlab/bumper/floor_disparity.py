@@ -18,9 +18,10 @@ epipolar line that best aligns them (ZNCC, :func:`tile_shifts`) and takes
 their robust common value (:func:`robust_floor_offset`); :func:`floor_faults`
 calls the pair miscalibrated when that offset is beyond what a pitch of the
 mount by :data:`~bumperlab.bumper.floor.MAX_TILT_DEG` (the floor fit's
-tolerance) would give. A floor in view but not seen well enough to judge (too
-little texture, a mirror-like floor) cannot vouch for the depth scale:
-:func:`floor_unvouched_reason`. Values: docs/decisions/001-calibration-health.md.
+tolerance) would give. A floor in view that does not confirm the depth scale
+(too plain or mirror-like to judge, or too near the tolerance to tell)
+cannot vouch for a clear path: :func:`floor_unvouched_reason`. Values:
+docs/decisions/001-calibration-health.md.
 """
 
 from __future__ import annotations
@@ -303,8 +304,9 @@ def floor_disparities(capture, *, floor_height_m: float = 0.0) -> list[FloorDisp
 
     Notes
     -----
-    Cost: ~2–4 ms a pair at 640 x 480, single thread (a blur, a warp, and a
-    ZNCC search of ≤ 80 tiles of 24 x 48 px over ±16 px).
+    Cost: ~5 ms of CPU a pair at 640 x 480, single thread (the floor's rows
+    blurred and warped; a ZNCC search of ~50 tiles of 24 x 48 px over ±16 px,
+    ~45 µs each).
     """
     cams = getattr(capture, "images", None)
     if not isinstance(cams, Mapping) or "left" not in cams or "right" not in cams:
@@ -396,8 +398,9 @@ def floor_unvouched_reason(floors) -> str | None:
             return (f"{f.pair} {f.offset_px:+.2f} ± {f.se_px:.2f} px, within "
                     f"{f.tolerance_px:.2f} px but not by {VOUCH_SIGMAS:g} standard errors")
         se = f", standard error {f.se_px:.2f} px" if np.isfinite(f.se_px) else ""
-        return (f"{f.pair}: {f.inliers} of {f.tiles} floor tiles agree on {f.rows} rows{se} "
-                f"(judged with {MIN_FLOOR_TILES} and {MIN_FLOOR_SHARE:.0%} on {MIN_FLOOR_ROWS} "
-                f"rows, at most {MAX_FLOOR_SE_PX:g} px)")
+        return f"{f.pair}: {f.inliers} of {f.tiles} floor tiles agree on {f.rows} rows{se}"
+    gates = (f"; judged with at least {MIN_FLOOR_TILES} tiles and {MIN_FLOOR_SHARE:.0%} on "
+             f"{MIN_FLOOR_ROWS} rows, standard error at most {MAX_FLOOR_SE_PX:g} px"
+             if not all(f.judged for f in seen) else "")
     return ("the floor in view does not confirm the depth scale against the mount ("
-            + "; ".join(why(f) for f in seen) + "): it cannot vouch for a clear path")
+            + "; ".join(why(f) for f in seen) + gates + "): it cannot vouch for a clear path")
