@@ -2,23 +2,19 @@
 
 A pool's workers outlive a parent killed with SIGKILL: they finish the tasks
 already queued, write their files into a stage nobody will move into place,
-then wait forever. :func:`bind_to_owner`, run as the pool's initializer,
-asks Linux to SIGKILL the worker when its parent dies
-(``prctl(PR_SET_PDEATHSIG)``) and starts a watchdog thread that does the same
-wherever that is not available (another system, a worker started by a fork
-server); :func:`owner_alive` lets a task check before it writes.
+then wait forever. :func:`bind_to_owner`, run in each worker (the campaign's
+Dask worker plugin), starts a watchdog thread that SIGKILLs the worker
+within :data:`WATCH_PERIOD_S` of its owner's end; :func:`owner_alive` lets a
+task check before it writes.
 """
 
 from __future__ import annotations
 
-import ctypes
 import os
 import signal
-import sys
 import threading
 import time
 
-_PR_SET_PDEATHSIG = 1
 #: Seconds between two looks of the watchdog at the owner.
 WATCH_PERIOD_S = 0.2
 
@@ -65,13 +61,9 @@ def bind_to_owner(owner_pid: int) -> None:
         into), as ``os.getpid()`` there.
     """
     _owner["pid"], _owner["ppid"] = owner_pid, os.getppid()
-    if sys.platform.startswith("linux"):
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL),
-                                                    0, 0, 0)
-        except (OSError, AttributeError):  # pragma: no cover - a libc without prctl
-            pass
-    # the owner may have died before the request took effect
-    if not owner_alive():
+    # No prctl(PR_SET_PDEATHSIG): Linux sends it when the *thread* that started
+    # the worker ends, and Dask's nannies start workers from event-loop threads
+    # that end before the campaign does (workers killed mid-run, a hung run).
+    if not owner_alive():       # the owner may have died already
         _die()
     threading.Thread(target=_watch, name="bumperlab-owner-watchdog", daemon=True).start()
