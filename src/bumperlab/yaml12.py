@@ -211,3 +211,34 @@ def read_text_file(path: str | Path, *, max_bytes: int, what: str) -> str:
     if "\x00" in text:
         raise InputError(f"{shown}: not a text file (binary data); expected {what}")
     return text
+
+
+def read_document(path: str | Path, *, max_bytes: int, what: str):
+    """Read and parse one YAML 1.2 file (:func:`read_text_file`, then :func:`load`).
+
+    Raises
+    ------
+    InputError
+        As :func:`read_text_file`, or ``"<path>: broken YAML at line L, column C: ..."``.
+    """
+    from bumperlab.errors import InputError
+    from bumperlab.text import shorten
+
+    text = read_text_file(path, max_bytes=max_bytes, what=what)
+    try:
+        return load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise InputError(f"{path}: broken YAML{where}: {shorten(problem, 200)}") from None
+
+
+def check_version(data: dict, source: str) -> None:
+    """Refuse an integer ``version`` other than 1 (another type is the model's to refuse)."""
+    from bumperlab.errors import InputError
+
+    version = data.get("version")
+    if isinstance(version, int) and not isinstance(version, bool) and version != 1:
+        raise InputError(f"{source}: version: unsupported version {version!r}; "
+                         "this bumperlab reads version 1")

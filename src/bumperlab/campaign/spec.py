@@ -27,7 +27,6 @@ from bumperlab.io.atomic import json_dumps
 from bumperlab.scenario import Scenario, parse_scenario
 from bumperlab.scenario.loader import resolved_dict
 from bumperlab.text import shorten
-from bumperlab.yaml12 import read_text_file
 
 #: Largest campaign file read, bytes.
 MAX_CAMPAIGN_BYTES = 1 << 20
@@ -204,10 +203,7 @@ def parse_campaign(data, source: str = "<campaign>") -> CampaignFile:
     if not isinstance(data, dict):
         raise InputError(f"{source}: the campaign is not a mapping of keys; expected "
                          "'version: 1', 'name', 'base', 'sample'...")
-    version = data.get("version")
-    if isinstance(version, int) and not isinstance(version, bool) and version != 1:
-        raise InputError(f"{source}: version: unsupported version {version!r}; "
-                         "this bumperlab reads version 1")
+    yaml12.check_version(data, source)
     try:
         return CampaignFile.model_validate(data)
     except ValidationError as exc:
@@ -242,14 +238,7 @@ def load_campaign(path: str | Path) -> tuple[CampaignFile, list[Job]]:
         One line naming ``path`` and what is wrong.
     """
     path = Path(path)
-    text = read_text_file(path, max_bytes=MAX_CAMPAIGN_BYTES, what="a YAML campaign")
-    try:
-        data = yaml12.load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError(f"{path}: broken YAML{where}: {shorten(problem, 200)}") from None
+    data = yaml12.read_document(path, max_bytes=MAX_CAMPAIGN_BYTES, what="a YAML campaign")
     campaign = parse_campaign(data, str(path))
     return campaign, expand(campaign, str(path))
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
 from pydantic import ValidationError
 
 from bumperlab import yaml12
@@ -12,7 +11,6 @@ from bumperlab.errors import InputError, ScenarioError
 from bumperlab.scenario.models import Scenario
 from bumperlab.scenario.sensors import SENSOR_KINDS
 from bumperlab.text import shorten
-from bumperlab.yaml12 import read_text_file
 
 def _loc(loc: tuple) -> str:
     out = ""
@@ -78,12 +76,10 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         what = "empty" if data is None else f"a {type(data).__name__}, not a mapping of keys"
         raise ScenarioError(f"{source}: the scenario is {what}; expected keys such as "
                             "'version: 1', 'name', 'sensors'")
-    version = data.get("version")
-    # another integer is a version this bumperlab does not know; any other
-    # type is refused by the model like every key's wrong type
-    if isinstance(version, int) and not isinstance(version, bool) and version != 1:
-        raise ScenarioError(f"{source}: version: unsupported version {version!r}; "
-                            "this bumperlab reads version 1")
+    try:
+        yaml12.check_version(data, source)
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
@@ -121,16 +117,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     try:
-        text = read_text_file(path, max_bytes=MAX_SCENARIO_BYTES, what="a YAML scenario")
+        data = yaml12.read_document(path, max_bytes=MAX_SCENARIO_BYTES, what="a YAML scenario")
     except InputError as exc:
         raise ScenarioError(str(exc)) from None
-    try:
-        data = yaml12.load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ScenarioError(f"{path}: broken YAML{where}: {shorten(problem, 200)}") from None
     return parse_scenario(data, str(path))
 
 
