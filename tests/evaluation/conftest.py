@@ -60,7 +60,7 @@ def truth_factory():
 @pytest.fixture(scope="session")
 def oracle(truth):
     """The visible ground-truth surface at the sensor's angular resolution."""
-    from bumperlab.evaluation.testpoints import visible_surface
+    from bumperlab.evaluation.visible import visible_surface
 
     return visible_surface(truth.rig.items, ORIGIN, angular_resolution=RES).cloud()
 

@@ -5,9 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation import evaluate_sensor, summarise, visible_surface
-from bumperlab.evaluation.grid import cell_keys
+from bumperlab.evaluation.cells import cell_keys
 from bumperlab.geometry import PointCloud
 from bumperlab.rig.items import RigItem
 from bumperlab.rig.primitives import Box, Tube, pose_tuple
@@ -253,19 +252,19 @@ def test_summary_over_scenes(run, oracle):
 def test_non_finite_cloud_is_refused(run, oracle, bad):
     pts = oracle.points.copy()
     pts[10, 1] = bad
-    with pytest.raises(InputError, match="not finite"):
+    with pytest.raises(ValueError, match="not finite"):
         run(PointCloud(pts, ORIGIN))
-    with pytest.raises(InputError, match="origin"):
+    with pytest.raises(ValueError, match="origin"):
         run(PointCloud(oracle.points, [0.0, bad, 0.5]))
 
 
 def test_bad_arguments_are_refused(truth, oracle):
-    with pytest.raises(InputError, match="angular_resolution"):
+    with pytest.raises(ValueError, match="angular_resolution"):
         evaluate_sensor(oracle, truth, angular_resolution=(0.0, 0.003), settings=Evaluation(),
                         rng=np.random.default_rng(0))
-    with pytest.raises(InputError, match="rng"):
+    with pytest.raises(ValueError, match="rng"):
         evaluate_sensor(oracle, truth, angular_resolution=RES, settings=Evaluation(), rng=0)
-    with pytest.raises(InputError, match="PointCloud"):
+    with pytest.raises(ValueError, match="PointCloud"):
         evaluate_sensor(oracle.points, truth, angular_resolution=RES, settings=Evaluation(),
                         rng=np.random.default_rng(0))
 

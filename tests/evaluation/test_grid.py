@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
-from bumperlab.evaluation.grid import (OccupancyGrid, cell_centers, cell_index, cell_keys,
-                                       max_points, pack_keys, unpack_keys)
+from bumperlab.evaluation.cells import cell_centers, cell_index, cell_keys, pack_keys, unpack_keys
+from bumperlab.evaluation.grid import OccupancyGrid, max_points
 from bumperlab.geometry import PointCloud
 
 ORIGIN = np.array([0.0, 0.0, 0.5])
@@ -23,7 +22,7 @@ def test_keys_round_trip_and_refuse_far_points():
     idx = np.random.default_rng(0).integers(-(2 ** 20), 2 ** 20, size=(1000, 3))
     np.testing.assert_array_equal(unpack_keys(pack_keys(idx)), idx)
     assert len(np.unique(pack_keys(idx))) == len(np.unique(idx, axis=0))
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         cell_index(np.array([[2e6, 0.0, 0.0]]), 0.15)
 
 
@@ -89,13 +88,13 @@ def test_empty_cloud_is_all_free():
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_non_finite_points_are_refused(bad):
     pts = np.array([[3.0, 0.0, 0.5], [3.0, bad, 0.5]])
-    with pytest.raises(InputError, match="not finite"):
+    with pytest.raises(ValueError, match="not finite"):
         OccupancyGrid.from_cloud(PointCloud(pts, ORIGIN), angular_resolution=(0.002, 0.002))
 
 
 @pytest.mark.parametrize("res", [(0.0, 0.002), (np.nan, 0.002), (0.002,)])
 def test_bad_angular_resolution_is_refused(res):
-    with pytest.raises(InputError, match="angular_resolution"):
+    with pytest.raises(ValueError, match="angular_resolution"):
         OccupancyGrid.from_cloud(PointCloud(np.zeros((1, 3)), ORIGIN), angular_resolution=res)
 
 
@@ -165,7 +164,7 @@ def test_occupied_near_probes_every_cell_of_the_box():
     np.testing.assert_array_equal(grid.occupied_near(q, np.full(3, 0.01)), [True, False, False])
     np.testing.assert_array_equal(grid.occupied_near(q, [[0.01] * 3, [0.03] * 3, [0.15] * 3]),
                                   [True, True, True])
-    with pytest.raises(InputError, match="tolerance"):
+    with pytest.raises(ValueError, match="tolerance"):
         grid.occupied_near(q, np.full(3, -0.01))
 
 
@@ -178,5 +177,5 @@ def test_occupied_against_judges_each_query_by_the_maximum_it_is_given():
     query = np.array([[3.02, 3.02, 3.02], [3.02, 3.02, 3.02], [5.0, 5.0, 5.0]])
     assert grid.occupied_against(query, np.array([100.0, 101.0, 1.0])).tolist() == [
         True, False, False]
-    with pytest.raises(InputError, match="n_max"):
+    with pytest.raises(ValueError, match="n_max"):
         grid.occupied_against(query, np.ones(2))

@@ -5,12 +5,11 @@ report fields of a sensor's evaluation."""
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.base import (check_angular_resolution, check_origin, check_points,
                                        check_positive)
 from bumperlab.evaluation.evaluate import SensorEvaluation, build_model
-from bumperlab.evaluation.grid import (OccupancyGrid, cell_keys, lookup, pack_keys,
-                                       surface_counts, unpack_keys)
+from bumperlab.evaluation.cells import cell_keys, lookup, pack_keys, unpack_keys
+from bumperlab.evaluation.grid import OccupancyGrid, surface_counts
 from bumperlab.evaluation.ndt import NDTMap
 from bumperlab.evaluation.rates import rate
 from bumperlab.geometry import PointCloud
@@ -20,20 +19,20 @@ from bumperlab.scenario import Evaluation
 def test_input_checks_return_clean_values_and_refuse_bad_ones():
     assert check_points([]).shape == (0, 3)
     np.testing.assert_array_equal(check_points([[1, 2, 3]]), [[1.0, 2.0, 3.0]])
-    with pytest.raises(InputError, match="1 of 2 points are not finite"):
+    with pytest.raises(ValueError, match="1 of 2 points are not finite"):
         check_points([[0, 0, 0], [np.nan, 0, 0]])
-    with pytest.raises(InputError, match=r"expected \(n, 3\)"):
+    with pytest.raises(ValueError, match=r"expected \(n, 3\)"):
         check_points(np.zeros((4, 2)))
     np.testing.assert_array_equal(check_origin([[0.0], [1.0], [2.0]]), [0.0, 1.0, 2.0])
-    with pytest.raises(InputError, match="sensor origin"):
+    with pytest.raises(ValueError, match="sensor origin"):
         check_origin([0.0, np.inf, 0.0])
     assert check_angular_resolution([0.002, 0.003]) == (0.002, 0.003)
     for bad in ((0.002,), (0.002, 0.0), (0.002, np.nan)):
-        with pytest.raises(InputError, match="angular_resolution"):
+        with pytest.raises(ValueError, match="angular_resolution"):
             check_angular_resolution(bad)
     assert check_positive("0.15", "cell_m") == 0.15
     for bad in (0, -1, np.inf):
-        with pytest.raises(InputError, match="cell_m"):
+        with pytest.raises(ValueError, match="cell_m"):
             check_positive(bad, "cell_m")
 
 

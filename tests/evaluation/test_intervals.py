@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.intervals import effective_trials, mean_rate_interval, wilson_interval
 
 
@@ -13,7 +12,7 @@ def test_wilson_known_values():
     assert (round(lo, 4), round(hi, 4)) == (0.2553, 0.3662)
     assert wilson_interval(0, 0) is None
     assert wilson_interval(10, 10)[1] == 1.0 and wilson_interval(0, 10)[0] == 0.0
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         wilson_interval(3, 2)
 
 
@@ -24,7 +23,7 @@ def test_effective_trials_follow_the_spread_of_the_jobs():
     scatter = effective_trials([0.1, 0.9] * 5, n)
     assert scatter < 15 < agree                                 # 0.1/0.9 jobs are ~10 trials
     assert effective_trials([0.3], [50]) == 50
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         effective_trials([1.2], [10])
 
 

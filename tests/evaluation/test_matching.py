@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.matching import match_points
 
 
@@ -61,5 +60,5 @@ def test_a_point_between_two_items_goes_to_the_nearer(items):
 
 
 def test_nan_is_refused(items):
-    with pytest.raises(InputError, match="not finite"):
+    with pytest.raises(ValueError, match="not finite"):
         match_points(np.array([[np.nan, 0.0, 0.0]]), items)

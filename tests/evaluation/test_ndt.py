@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.ndt import CHI2_3_99, LIKELIHOOD_THRESHOLD, NDTMap
 from bumperlab.geometry import PointCloud, rot_x, rot_z
 
@@ -76,7 +75,7 @@ def test_a_gaussian_reaches_into_the_neighbouring_cell():
 def test_empty_and_bad_input():
     ndt = NDTMap.from_cloud(PointCloud(np.zeros((0, 3)), ORIGIN))
     assert not ndt.occupied(CENTER[None]).any()
-    with pytest.raises(InputError, match="not finite"):
+    with pytest.raises(ValueError, match="not finite"):
         NDTMap.from_cloud(PointCloud(np.array([[np.nan, 0, 0]]), ORIGIN))
-    with pytest.raises(InputError, match="min_points"):
+    with pytest.raises(ValueError, match="min_points"):
         NDTMap.from_cloud(PointCloud(np.zeros((0, 3)), ORIGIN), min_points=2)

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.rates import confusion, rate, summarise
 
 
@@ -27,7 +26,7 @@ def test_rate_is_none_without_denominator():
 
 
 def test_bad_indices_are_refused():
-    with pytest.raises(InputError):
+    with pytest.raises(ValueError):
         confusion(("A",), np.array([1]), np.array([True]), np.zeros(0, int), np.zeros(0, bool))
 
 

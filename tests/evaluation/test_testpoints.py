@@ -4,10 +4,10 @@ per-beam offsets, the positives' tolerance boxes."""
 import numpy as np
 import pytest
 
-from bumperlab.errors import InputError
-from bumperlab.evaluation.grid import OccupancyGrid, cell_keys
-from bumperlab.evaluation.testpoints import (beam_directions, beam_offsets, generate_test_points,
-                                             negative_points, sampling_steps, visible_surface)
+from bumperlab.evaluation.cells import cell_keys
+from bumperlab.evaluation.grid import OccupancyGrid
+from bumperlab.evaluation.testpoints import beam_offsets, generate_test_points, negative_points
+from bumperlab.evaluation.visible import beam_directions, sampling_steps, visible_surface
 from bumperlab.rig.items import RigItem
 from bumperlab.rig.primitives import Box, Tube, pose_tuple
 
@@ -185,9 +185,9 @@ def test_negatives_take_the_offsets_given():
     neg, ok = negative_points(p, ORIGIN, offsets=np.array([0.5, 0.25]))
     np.testing.assert_allclose(np.linalg.norm(p - neg, axis=1), [0.5, 0.25])
     assert ok.all()
-    with pytest.raises(InputError, match="offsets"):
+    with pytest.raises(ValueError, match="offsets"):
         negative_points(p, ORIGIN, offsets=np.array([0.5]))
-    with pytest.raises(InputError, match="rng"):
+    with pytest.raises(ValueError, match="rng"):
         negative_points(p, ORIGIN)
 
 

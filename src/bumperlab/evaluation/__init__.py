@@ -14,9 +14,9 @@ from bumperlab.evaluation.grid import OccupancyGrid, cell_max_points, max_points
 from bumperlab.evaluation.matching import Matching, match_points
 from bumperlab.evaluation.ndt import NDTMap
 from bumperlab.evaluation.rates import confusion, rate, summarise
-from bumperlab.evaluation.testpoints import (TestPoints, VisibleSurface, beam_offsets,
-                                             generate_test_points, negative_points,
-                                             visible_surface)
+from bumperlab.evaluation.testpoints import (TestPoints, beam_offsets, generate_test_points,
+                                             negative_points)
+from bumperlab.evaluation.visible import VisibleSurface, visible_surface
 
 __all__ = ["MODELS", "Matching", "NDTMap", "OccupancyGrid", "SensorEvaluation", "SpatialModel",
            "TestPoints", "VisibleSurface", "beam_offsets", "build_model", "cell_max_points",

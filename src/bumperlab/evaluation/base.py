@@ -12,7 +12,6 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from bumperlab.errors import InputError
 
 
 _PROBES = np.array([[sx, sy, sz] for sx in (-1.0, 0.0, 1.0) for sy in (-1.0, 0.0, 1.0)
@@ -62,7 +61,7 @@ class SpatialModel(ABC):
         p = check_points(points, "query points")
         t = np.broadcast_to(np.asarray(tolerance, float), p.shape)
         if not np.isfinite(t).all() or (t < 0).any():
-            raise InputError("tolerance: expected finite, non-negative half-sizes")
+            raise ValueError("tolerance: expected finite, non-negative half-sizes")
         out = self.occupied(p)
         for probe in _PROBES:      # the 26 other probes of the box, vectorised over points
             rest = np.flatnonzero(~out)
@@ -73,7 +72,7 @@ class SpatialModel(ABC):
 
 
 def check_points(points, what: str = "point cloud") -> np.ndarray:
-    """(n, 3) finite float points, or :class:`~bumperlab.errors.InputError`.
+    """(n, 3) finite float points, or ValueError.
 
     Parameters
     ----------
@@ -90,16 +89,16 @@ def check_points(points, what: str = "point cloud") -> np.ndarray:
     if p.size == 0:
         return p.reshape(0, 3)
     if p.ndim != 2 or p.shape[1] != 3:
-        raise InputError(f"{what}: expected (n, 3) points, got shape {p.shape}")
+        raise ValueError(f"{what}: expected (n, 3) points, got shape {p.shape}")
     bad = ~np.isfinite(p).all(axis=1)
     if bad.any():
-        raise InputError(f"{what}: {int(bad.sum())} of {len(p)} points are not finite "
+        raise ValueError(f"{what}: {int(bad.sum())} of {len(p)} points are not finite "
                          "(NaN or inf); drop them before evaluating")
     return p
 
 
 def check_origin(origin, what: str = "sensor origin") -> np.ndarray:
-    """A finite (3,) float origin, or :class:`~bumperlab.errors.InputError`.
+    """A finite (3,) float origin, or ValueError.
 
     Parameters
     ----------
@@ -114,12 +113,12 @@ def check_origin(origin, what: str = "sensor origin") -> np.ndarray:
     """
     o = np.asarray(origin, dtype=float).reshape(-1)
     if o.shape != (3,) or not np.isfinite(o).all():
-        raise InputError(f"{what}: expected 3 finite coordinates, got {origin!r}")
+        raise ValueError(f"{what}: expected 3 finite coordinates, got {origin!r}")
     return o
 
 
 def check_angular_resolution(angular_resolution) -> tuple[float, float]:
-    """A sensor's angular resolution as two positive finite angles, or InputError.
+    """A sensor's angular resolution as two positive finite angles, or ValueError.
 
     Parameters
     ----------
@@ -134,13 +133,13 @@ def check_angular_resolution(angular_resolution) -> tuple[float, float]:
     """
     a = np.asarray(angular_resolution, dtype=float).reshape(-1)
     if a.shape != (2,) or not np.isfinite(a).all() or (a <= 0).any():
-        raise InputError("angular_resolution: expected (horizontal, vertical) radians per "
+        raise ValueError("angular_resolution: expected (horizontal, vertical) radians per "
                          f"point, both positive and finite, got {angular_resolution!r}")
     return float(a[0]), float(a[1])
 
 
 def check_positive(value, name: str) -> float:
-    """A positive finite float, or InputError naming ``name``.
+    """A positive finite float, or ValueError naming ``name``.
 
     Parameters
     ----------
@@ -155,5 +154,5 @@ def check_positive(value, name: str) -> float:
     """
     v = float(value)
     if not np.isfinite(v) or v <= 0:
-        raise InputError(f"{name}: must be a positive finite number, got {value!r}")
+        raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
     return v

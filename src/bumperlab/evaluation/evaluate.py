@@ -3,7 +3,7 @@
 Steps (SPEC §7, thesis 3.2.2):
 
 1. Ray cast the ground-truth rig from the sensor's origin at its angular
-   resolution (:func:`~bumperlab.evaluation.testpoints.visible_surface`).
+   resolution (:func:`~bumperlab.evaluation.visible.visible_surface`).
 2. Build the sensor's spatial model from its cloud: the occupancy grid
    (``evaluation.model: grid``, :mod:`~bumperlab.evaluation.grid`; each
    cell's maximum possible count is capped by the ground-truth samples in it)
@@ -50,14 +50,15 @@ from typing import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.base import (SpatialModel, check_angular_resolution, check_origin,
                                        check_points)
-from bumperlab.evaluation.grid import OccupancyGrid, cell_centers, cell_keys, max_points
+from bumperlab.evaluation.cells import cell_centers, cell_keys
+from bumperlab.evaluation.grid import OccupancyGrid, max_points
 from bumperlab.evaluation.matching import match_points
 from bumperlab.evaluation.ndt import NDTMap
 from bumperlab.evaluation.rates import confusion
-from bumperlab.evaluation.testpoints import TestPoints, generate_test_points, visible_surface
+from bumperlab.evaluation.testpoints import TestPoints, generate_test_points
+from bumperlab.evaluation.visible import visible_surface
 from bumperlab.geometry import PointCloud
 from bumperlab.scenario import Evaluation
 
@@ -92,7 +93,7 @@ def build_model(cloud: PointCloud, *, angular_resolution: tuple[float, float],
     settings : bumperlab.scenario.Evaluation
     surface : (m, 3) float or None
         The visible ground-truth samples at the sensor's resolution
-        (:attr:`~bumperlab.evaluation.testpoints.VisibleSurface.points`); the
+        (:attr:`~bumperlab.evaluation.visible.VisibleSurface.points`); the
         grid caps each cell's maximum possible count by them. NDT ignores it.
 
     Returns
@@ -100,7 +101,7 @@ def build_model(cloud: PointCloud, *, angular_resolution: tuple[float, float],
     SpatialModel
     """
     if settings.model not in MODELS:
-        raise InputError(f"evaluation.model: must be one of {sorted(MODELS)}, "
+        raise ValueError(f"evaluation.model: must be one of {sorted(MODELS)}, "
                          f"got {settings.model!r}")
     return MODELS[settings.model](cloud, angular_resolution, settings, surface=surface)
 
@@ -197,7 +198,7 @@ def _truth_sigma_m(truth, surface_points: np.ndarray) -> float:
     cov = getattr(truth, "pose_covariance", None)
     cov = np.zeros((3, 3)) if cov is None else np.asarray(cov, float).reshape(3, 3)
     if not np.isfinite(cov).all():
-        raise InputError("ground truth: pose_covariance is not finite")
+        raise ValueError("ground truth: pose_covariance is not finite")
     pose = np.asarray(getattr(truth, "pose_xyyaw", np.zeros(3)), float).reshape(3)
     lever = (np.hypot(*(surface_points[:, :2] - pose[:2]).T).max()
              if len(surface_points) else 0.0)
@@ -290,23 +291,23 @@ def evaluate_sensor(cloud: PointCloud, truth, *, angular_resolution: tuple[float
 
     Raises
     ------
-    InputError
+    ValueError
         NaN or inf in the cloud or its origin, a bad angular resolution or
         settings.
     """
     if not isinstance(cloud, PointCloud):
-        raise InputError(f"cloud: expected a PointCloud, got {type(cloud).__name__}")
+        raise ValueError(f"cloud: expected a PointCloud, got {type(cloud).__name__}")
     points = check_points(cloud.points)
     check_origin(cloud.origin)
     angular_resolution = check_angular_resolution(angular_resolution)
     if not isinstance(settings, Evaluation):
-        raise InputError(f"settings: expected bumperlab.scenario.Evaluation, "
+        raise ValueError(f"settings: expected bumperlab.scenario.Evaluation, "
                          f"got {type(settings).__name__}")
     if not isinstance(rng, np.random.Generator):
-        raise InputError(f"rng: expected a numpy.random.Generator, got {type(rng).__name__}")
+        raise ValueError(f"rng: expected a numpy.random.Generator, got {type(rng).__name__}")
     rig = getattr(truth, "rig", None)
     if rig is None or not hasattr(rig, "items"):
-        raise InputError("truth: expected a GroundTruth with a placed rig (a scene without a "
+        raise ValueError("truth: expected a GroundTruth with a placed rig (a scene without a "
                          "rig has nothing to evaluate)")
     items = tuple(rig.items)
 

@@ -1,73 +1,14 @@
 """A sparse 3D occupancy grid with the sensor's maximum point count per cell.
 
-The thesis (3.2.2, after Stoyanov et al.) represents space by a regular grid of
-``cell_m`` = 0.15 m cells, aligned to the world origin (cell ``(i, j, k)``
-covers ``[i·c, (i+1)·c) x [j·c, (j+1)·c) x [k·c, (k+1)·c)``). Only non-empty
-cells are stored, under one int64 key per cell (:func:`cell_keys`), so
-building and querying the grid are a ``np.unique`` and a ``np.searchsorted``.
-
-Maximum possible number of points per cell
-------------------------------------------
-SPEC §7: "the maximum possible number of points in the cell follows from the
-sensor's angular resolution and the cell's distance". A sensor with angular
-resolution ``Δθ_h`` x ``Δθ_v`` (radians between neighbouring measurements)
-returns at most one point per beam, so a cell can hold at most as many of its
-points as there are beams that end in the cell, and a beam ends in the cell
-only where it meets a surface there. Hence two cases:
-
-Cells holding visible ground-truth surface
-    The beams that end in such a cell are exactly the ground truth's visible
-    samples in it at the sensor's angular resolution: the lattice
-    :func:`bumperlab.evaluation.testpoints.visible_surface` casts from the
-    sensor's origin with the sensor's steps. Their number ``n_gt`` is the most
-    this sensor could return from what is in the cell; a 13 mm cable filling a
-    tenth of a cell can never return more than its own samples, however good
-    the sensor. So ``N_max = min(N_face, n_gt)``.
-
-Any other cell (free space, background the ground truth does not model)
-    Nothing bounds the surface in it, so the cell may be filled: ``N_max`` is
-    the face-on count ``N_face``. (The evaluator judges a negative test point
-    against its own item's count instead, scaled to the negative's distance,
-    :meth:`OccupancyGrid.occupied_against` and
-    ``bumperlab.evaluation.evaluate._judge_negatives``, so that an item's
-    positives and negatives are held to the same maximum.) A cell of edge ``c`` whose centre lies at
-    distance ``r`` from the sensor origin, seen face-on (the line of sight
-    along one of the cell's axes), shows a ``c`` x ``c`` square that subtends
-    ``c/r`` x ``c/r`` radians, so at most::
-
-        N_face = (c / (r·Δθ_h)) · (c / (r·Δθ_v)),   clipped to >= 1
-
-    beams end in it: a surface filling the cell's face returns that many
-    points (the thesis' count). Seen obliquely, a cube's silhouette grows to
-    ``c²·(|d_x| + |d_y| + |d_z|)`` (``d`` the unit line of sight), up to √3 c²
-    along a diagonal; the face-on square is kept because the thesis'
-    threshold (0.1) was set against it and because a sensor samples surfaces,
-    not volumes: a single plane through a cube never covers more than √2 c².
-    ``r`` is clipped to at least ``c`` (a cell around the sensor itself).
-
-``N_face`` also caps ``n_gt`` (a surface seen obliquely across a cell may
-collect more samples than the face-on square; the thesis' threshold is not
-raised above its own count). A sample counts for every cell within
-:data:`TRUTH_TOLERANCE_M` (1 cm) of it (:func:`surface_counts`): the ground
-truth places a surface to a few millimetres, and a surface lying on a cell
-face (the paper4 rig's front plane at 3 m lies on the face x = 20·0.15 m) may
-then be in either cell; so both get its count.
-
-A cell is **occupied** when it holds at least ``occupied_fraction`` (0.1) of
-its ``N_max`` and at least one point. The sensor need not sample on the
-ground truth's lattice: a sensor whose beams sit half a step off it collects
-a few points more or fewer per cell than ``n_gt`` (samples entering and
-leaving across the cell's faces); with the 0.1 fraction that changes no
-verdict of a cell the surface really occupies.
-
-Without a ground truth (``surface=None`` in :meth:`OccupancyGrid.from_cloud`)
-every cell gets ``N_face``: the thesis' rule.
-
-The grid itself does not know the rig's items; the evaluator judges an item's
-positive test points by a grid of the sensor's points matched to that item,
-capped by that item's samples (:func:`bumperlab.evaluation.evaluate.evaluate_sensor`),
-so a cell a cable shares with the frame's top bar is not occupied for the
-cable because the sensor saw the bar.
+The thesis' grid (3.2.2, after Stoyanov et al. [1]_): cells of ``cell_m`` =
+0.15 m aligned to the world origin, only non-empty cells stored, one key each
+(:mod:`bumperlab.evaluation.cells`). A cell is occupied when it holds at least
+``occupied_fraction`` (0.1) of the most points the sensor could return from
+it, ``N_max = min(N_face, n_gt)``: ``N_face`` the face-on count from the
+sensor's angular resolution and the cell's distance (SPEC §7), ``n_gt`` the
+ground truth's visible samples in the cell at that resolution (a thin cable
+cannot return more than its own samples). Without a ground truth every cell
+gets ``N_face``, the thesis' rule. Why: ``docs/decisions/013-test-points-and-occupancy.md``.
 
 References
 ----------
@@ -83,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bumperlab.errors import InputError
+from bumperlab.evaluation.cells import cell_centers, cell_keys, lookup
 from bumperlab.evaluation.base import (SpatialModel, check_angular_resolution, check_origin,
                                        check_points, check_positive)
 from bumperlab.geometry import PointCloud
@@ -99,123 +40,6 @@ OCCUPIED_FRACTION = 0.1
 #: lying on a cell face is judged the same whether the ground truth puts it a
 #: few millimetres in front of the face or behind it.
 TRUTH_TOLERANCE_M = 0.01
-
-_BITS = 21
-_BIAS = 1 << (_BITS - 1)           # cell indices in [-2^20, 2^20) per axis
-_MASK = (1 << _BITS) - 1
-
-
-def cell_index(points: np.ndarray, cell_m: float) -> np.ndarray:
-    """Integer cell coordinates of points, grid aligned to the world origin.
-
-    Parameters
-    ----------
-    points : (n, 3) float
-        World frame, metres.
-    cell_m : float
-        Cell edge, metres.
-
-    Returns
-    -------
-    index : (n, 3) int64
-        ``floor(points / cell_m)``.
-    """
-    idx = np.floor(np.asarray(points, float).reshape(-1, 3) / cell_m)
-    if idx.size and np.abs(idx).max() >= _BIAS:
-        raise InputError(f"points lie more than {_BIAS} cells ({_BIAS * cell_m:.0f} m) from "
-                         "the world origin; the grid cannot index them")
-    return idx.astype(np.int64)
-
-
-def pack_keys(index: np.ndarray) -> np.ndarray:
-    """One int64 key per cell index.
-
-    Parameters
-    ----------
-    index : (n, 3) int
-        Cell coordinates (:func:`cell_index`), each in [−2²⁰, 2²⁰).
-
-    Returns
-    -------
-    keys : (n,) int64
-        21 bits per axis, x most significant: order-preserving per axis, so
-        neighbours are found by packing ``index + offset``.
-    """
-    b = np.asarray(index, np.int64).reshape(-1, 3) + _BIAS
-    return (b[:, 0] << (2 * _BITS)) | (b[:, 1] << _BITS) | b[:, 2]
-
-
-def unpack_keys(keys: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`pack_keys`.
-
-    Parameters
-    ----------
-    keys : (n,) int64
-
-    Returns
-    -------
-    index : (n, 3) int64
-        Cell coordinates.
-    """
-    k = np.asarray(keys, np.int64).reshape(-1)
-    return np.stack([(k >> (2 * _BITS)) & _MASK, (k >> _BITS) & _MASK, k & _MASK],
-                    axis=1) - _BIAS
-
-
-def cell_keys(points: np.ndarray, cell_m: float) -> np.ndarray:
-    """The key of the cell holding each point.
-
-    Parameters
-    ----------
-    points, cell_m
-        As :func:`cell_index`.
-
-    Returns
-    -------
-    keys : (n,) int64
-        :func:`pack_keys` of :func:`cell_index`.
-    """
-    return pack_keys(cell_index(points, cell_m))
-
-
-def cell_centers(keys: np.ndarray, cell_m: float) -> np.ndarray:
-    """The centres of cells.
-
-    Parameters
-    ----------
-    keys : (n,) int64
-        Cell keys (:func:`cell_keys`).
-    cell_m : float
-        Cell edge, metres.
-
-    Returns
-    -------
-    centers : (n, 3) float
-        ``(index + 0.5) · cell_m``, metres.
-    """
-    return (unpack_keys(keys) + 0.5) * cell_m
-
-
-def lookup(sorted_keys: np.ndarray, query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Find query keys among sorted unique keys.
-
-    Parameters
-    ----------
-    sorted_keys : (k,) int64
-        Ascending, unique (may be empty).
-    query : (n,) int64
-
-    Returns
-    -------
-    position : (n,) int
-        Index into ``sorted_keys`` (meaningless where not found).
-    found : (n,) bool
-    """
-    pos = np.searchsorted(sorted_keys, query)
-    pos = np.minimum(pos, max(len(sorted_keys) - 1, 0))
-    found = (sorted_keys[pos] == query) if len(sorted_keys) else np.zeros(len(query), bool)
-    return pos, found
-
 
 def max_points(centers: np.ndarray, origin: np.ndarray, *, cell_m: float = CELL_M,
                angular_resolution: tuple[float, float]) -> np.ndarray:
@@ -281,7 +105,7 @@ def reach_keys(points: np.ndarray, cell_m: float,
     p = np.asarray(points, float).reshape(-1, 3)
     t = float(tolerance_m)
     if not (0 <= t <= cell_m / 2):
-        raise InputError(f"tolerance_m: must lie in [0, cell_m/2 = {cell_m / 2}], got {t!r}")
+        raise ValueError(f"tolerance_m: must lie in [0, cell_m/2 = {cell_m / 2}], got {t!r}")
     corners = np.array([[sx, sy, sz] for sx in (-t, t) for sy in (-t, t) for sz in (-t, t)])
     keys = np.sort(np.stack([cell_keys(p + c, cell_m) for c in corners], axis=1), axis=1)
     first = np.ones(keys.shape, bool)
@@ -301,10 +125,10 @@ def surface_counts(keys: np.ndarray, surface: np.ndarray, cell_m: float,
     Parameters
     ----------
     keys : (k,) int64
-        Cell keys (:func:`cell_keys`), any order.
+        Cell keys (:func:`~bumperlab.evaluation.cells.cell_keys`), any order.
     surface : (m, 3) float
         Visible ground-truth samples at the sensor's angular resolution
-        (:func:`bumperlab.evaluation.testpoints.visible_surface`), metres.
+        (:func:`bumperlab.evaluation.visible.visible_surface`), metres.
     cell_m : float
         Cell edge, metres.
     tolerance_m : float
@@ -330,7 +154,7 @@ def cell_max_points(keys: np.ndarray, origin: np.ndarray, *, cell_m: float = CEL
     Parameters
     ----------
     keys : (k,) int64
-        Cell keys (:func:`cell_keys`).
+        Cell keys (:func:`~bumperlab.evaluation.cells.cell_keys`).
     origin, cell_m, angular_resolution
         As in :func:`max_points`.
     surface : (m, 3) float or None
@@ -374,7 +198,7 @@ class OccupancyGrid(SpatialModel):
     Attributes
     ----------
     keys : (k,) int64
-        Sorted keys (:func:`cell_keys`) of the non-empty cells.
+        Sorted keys (:func:`~bumperlab.evaluation.cells.cell_keys`) of the non-empty cells.
     counts : (k,) int64
         Points per non-empty cell.
     n_max : (k,) float
@@ -413,7 +237,7 @@ class OccupancyGrid(SpatialModel):
         surface : (m, 3) float or None
             The visible ground-truth samples cast from the cloud's origin at
             ``angular_resolution`` (:attr:`VisibleSurface.points
-            <bumperlab.evaluation.testpoints.VisibleSurface>`): caps each
+            <bumperlab.evaluation.visible.VisibleSurface>`): caps each
             cell's ``n_max`` by what this sensor could return from the
             surface in it. None: the face-on count everywhere.
         truth_tolerance_m : float
@@ -426,7 +250,7 @@ class OccupancyGrid(SpatialModel):
 
         Raises
         ------
-        InputError
+        ValueError
             Non-finite points or origin, bad resolution, cell or fraction.
         """
         points = check_points(cloud.points)
@@ -434,7 +258,7 @@ class OccupancyGrid(SpatialModel):
         cell_m = check_positive(cell_m, "cell_m")
         fraction = check_positive(occupied_fraction, "occupied_fraction")
         if fraction > 1:
-            raise InputError(f"occupied_fraction: must be in (0, 1], got {occupied_fraction!r}")
+            raise ValueError(f"occupied_fraction: must be in (0, 1], got {occupied_fraction!r}")
         keys, counts = np.unique(cell_keys(points, cell_m), return_counts=True)
         n_max = cell_max_points(keys, origin, cell_m=cell_m,
                                 angular_resolution=angular_resolution, surface=surface,
@@ -483,7 +307,7 @@ class OccupancyGrid(SpatialModel):
         counts = self.count(points)
         n_max = np.asarray(n_max, float).reshape(-1)
         if n_max.shape != counts.shape:
-            raise InputError(f"n_max: expected {counts.shape[0]} values, got {n_max.shape[0]}")
+            raise ValueError(f"n_max: expected {counts.shape[0]} values, got {n_max.shape[0]}")
         return (counts >= 1) & (counts >= self.occupied_fraction * n_max)
 
     def occupied(self, points: np.ndarray) -> np.ndarray:

@@ -15,7 +15,6 @@ from typing import Sequence
 
 import numpy as np
 
-from bumperlab.errors import InputError
 
 #: The normal quantile of a two-sided 95 % interval.
 Z_95 = 1.959963984540054
@@ -44,7 +43,7 @@ def wilson_interval(successes: float, trials: float, z: float = Z_95) -> tuple[f
     [0.2366, 0.7634]
     """
     if trials < 0 or successes < 0 or successes > trials:
-        raise InputError(f"wilson_interval: need 0 <= successes <= trials, "
+        raise ValueError(f"wilson_interval: need 0 <= successes <= trials, "
                          f"got {successes} of {trials}")
     if trials == 0:
         return None
@@ -79,7 +78,7 @@ def effective_trials(rates: Sequence[float], trials: Sequence[float]) -> float:
     r = np.asarray(rates, float)
     n = np.asarray(trials, float)
     if r.shape != n.shape or np.any((r < 0) | (r > 1)) or np.any(n < 1):
-        raise InputError("effective_trials: need one rate in [0, 1] and >= 1 trial per job")
+        raise ValueError("effective_trials: need one rate in [0, 1] and >= 1 trial per job")
     total = float(n.sum())
     if len(r) < 2:
         return total

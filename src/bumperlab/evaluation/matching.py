@@ -87,7 +87,7 @@ def match_points(points: np.ndarray, items: Sequence, *,
 
     Raises
     ------
-    InputError
+    ValueError
         Non-finite points or a bad radius.
     """
     p = check_points(points)

@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bumperlab.errors import InputError
 from bumperlab.evaluation.base import SpatialModel, check_points, check_positive
-from bumperlab.evaluation.grid import CELL_M, cell_index, lookup, pack_keys
+from bumperlab.evaluation.cells import cell_index, lookup, pack_keys
+from bumperlab.evaluation.grid import CELL_M
 from bumperlab.geometry import PointCloud
 
 #: 99 % quantile of the χ² distribution with 3 degrees of freedom.
@@ -52,7 +52,7 @@ class NDTMap(SpatialModel):
     Attributes
     ----------
     keys : (k,) int64
-        Sorted cell keys (:func:`bumperlab.evaluation.grid.cell_keys`).
+        Sorted cell keys (:func:`bumperlab.evaluation.cells.cell_keys`).
     counts : (k,) int64
         Points per kept cell.
     means : (k, 3) float
@@ -101,15 +101,15 @@ class NDTMap(SpatialModel):
 
         Raises
         ------
-        InputError
+        ValueError
             Non-finite points, or an option out of range.
         """
         points = check_points(cloud.points)
         cell_m = check_positive(cell_m, "cell_m")
         if int(min_points) != min_points or min_points < 3:
-            raise InputError(f"min_points: must be an integer >= 3, got {min_points!r}")
+            raise ValueError(f"min_points: must be an integer >= 3, got {min_points!r}")
         if not 0 < threshold <= 1:
-            raise InputError(f"threshold: must be in (0, 1], got {threshold!r}")
+            raise ValueError(f"threshold: must be in (0, 1], got {threshold!r}")
         eigen_ratio = check_positive(eigen_ratio, "eigen_ratio")
         min_sigma_m = check_positive(min_sigma_m, "min_sigma_m")
 

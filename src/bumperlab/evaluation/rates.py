@@ -15,7 +15,6 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from bumperlab.errors import InputError
 
 
 def rate(numerator: int, denominator: int) -> float | None:
@@ -57,10 +56,10 @@ def confusion(names: Sequence[str], positive_item: np.ndarray, positive_occupied
     pi, po = np.asarray(positive_item, np.int64), np.asarray(positive_occupied, bool)
     ni, no = np.asarray(negative_item, np.int64), np.asarray(negative_occupied, bool)
     if pi.shape != po.shape or ni.shape != no.shape:
-        raise InputError("confusion: item and occupancy arrays must have the same length")
+        raise ValueError("confusion: item and occupancy arrays must have the same length")
     outside = [a.size and (a.min() < 0 or a.max() >= n) for a in (pi, ni)]
     if any(outside):
-        raise InputError(f"confusion: item indices must lie in [0, {n})")
+        raise ValueError(f"confusion: item indices must lie in [0, {n})")
     tp = np.bincount(pi[po], minlength=n)
     fn = np.bincount(pi[~po], minlength=n)
     fp = np.bincount(ni[no], minlength=n)
@@ -107,12 +106,12 @@ def summarise(scenes: Sequence, *, ddof: int = 0) -> dict:
     (0.75, 0.25, 0.0, 2)
     """
     if ddof not in (0, 1):
-        raise InputError(f"ddof: must be 0 or 1, got {ddof!r}")
+        raise ValueError(f"ddof: must be 0 or 1, got {ddof!r}")
     gathered: dict = {}
     for scene in scenes:      # loop over scenes (a handful)
         block = scene.to_dict() if hasattr(scene, "to_dict") else scene
         if not isinstance(block, Mapping):
-            raise InputError("summarise: each scene must be an 'objects' mapping of item rows")
+            raise ValueError("summarise: each scene must be an 'objects' mapping of item rows")
         for name, row in block.items():
             g = gathered.setdefault(name, {"tpr": [], "fpr": []})
             g["tpr"].append(row.get("tpr"))
