@@ -21,19 +21,16 @@ Steps (SPEC §7, thesis 3.2.2):
    matched to that item, capped by that item's own ground-truth samples, over
    each positive's tolerance box (Tp / Fn; the box is a sampling step or the
    ground truth's 1 cm, :mod:`~bumperlab.evaluation.testpoints`). Then TPR
-   and FPR per item (:mod:`~bumperlab.evaluation.rates`). Judging positives
-   item by item keeps a cell the cable shares with the frame's top bar from
-   counting for the cable because the sensor saw the bar: a sensor that sees
-   everything but the cable gets TPR 0 for it. The thesis' rule
+   and FPR per item (:mod:`~bumperlab.evaluation.rates`). The thesis' rule
    (``occupancy: thesis``, always computed too) judges every test point by
-   the whole cloud's grid, each cell held to its face-on count.
+   the whole cloud's grid, each cell held to its face-on count. Why item by
+   item: ``docs/decisions/013-test-points-and-occupancy.md``.
 
 An item is in view when the ray cast sees any of it; ``objects`` holds every
 evaluated item in view and omits the others (hidden behind another item, or
 outside the rig's angular box). An item in view has positive test points, so
-its ``tpr`` is defined (a thin cable the sensor misses gets 0); ``fpr`` is
-``None`` only where every negative of the item was dropped (none in free
-space).
+its ``tpr`` is defined (a missed thin cable gets 0); ``fpr`` is ``None`` only
+where every negative of the item was dropped (none in free space).
 
 The ground truth's pose uncertainty is not dilated into the test points: the
 0.15 m cell was chosen to absorb it (thesis 3.2.2). It is reported as

@@ -3,105 +3,12 @@
 :func:`build_rig` places a model in the world. The rig's own frame has its
 origin at the centre of the rig's FRONT plane (the side facing the sensor) on
 the floor, x away from the sensor, y left, z up; ``T_world_rig`` is the
-translation (``distance_m``, ``lateral_m``, 0) then a turn ``yaw_rad`` about z
-(about that origin). So ``distance_m`` is the sensor origin (world x = 0) to
-the front plane.
-
-The frame (paper4, paper3)
---------------------------
-A cube portal of 25 mm square bars, 1.8 m wide (y ±0.9 m outside) x 1.8 m
-tall x 1.0 m deep (x 0 … 1.0 m): four uprights standing on the floor (so the
-2D lidar, 0.2 m high, sees both front legs), front and back top bars, two side
-top bars and two side floor rails (z 0 … 25 mm, below the lidar). The
-reflector (the thesis' offset D) is a retro-reflective strip 200 mm wide x
-100 mm tall x 3 mm, its face in the front plane, centred 0.2 m above the floor
-(the lidar's height), at y = 1.05 m: outside the left front upright with a
-50 mm gap (so the lidar tells the leg from the strip), held by a bracket above
-the strip (item ``mount``, z 0.25 … 0.275 m, out of the scan plane). At 7 m the strip spans
-1.6° (≥ 3 beams at 0.5°, ≥ 6 at 0.25°); it hides no item.
-
-paper4 layout (Paper IV §IV; rig frame, metres; x = depth behind the front
-plane, y left, z up). Items lie in three depth layers: the front plane
-(x ≈ 0.0125), a middle layer (x ≈ 0.35–0.55) and the back plane
-(x ≈ 0.9875); the low human pieces sit in the middle layer, 0.3 m clear of the
-laser-height cable J in front, and every pair of items is >= 0.3 m apart
-(surface to surface) so the 0.25 m matching tells them apart.
-
-=====  =============================================  ======================================
-item   shape and size                                 placement
-=====  =============================================  ======================================
-A      cylinder Ø200 x 600 mm                         lying on the floor across the path,
-                                                      centre (0.45, 0.50, 0.10)
-B      cylinder Ø70 x 400 mm                          standing, centre (0.45, −0.15, 0.20)
-C      plate 100 x 500 mm, 10 mm thick (NIST target)  upright, facing the sensor (0°),
-                                                      centre (0.45, −0.60, 0.25)
-D      25 mm bar, 1.24 m, 70° to the floor (ladder)   back plane; foot (0.9875, 0.45, 0),
-                                                      leaning left onto the back-left upright
-                                                      at z 1.17
-E      a tine 100 mm x 1.0 m x 40 mm (forks of a      across the path, z 0.12 … 0.16, centre
-       forklift "coming from the side in the          x = 1.50 (behind the back plane, 0.45 m
-       image", the thesis; Paper III's horizontal     clear of D), from the left side
-       spar): horizontal edges only; the fork's       (y +0.90) to the tip at y = −0.10
-       second tine, hidden behind the first, and      (clear of B and C in the image); its
-       the forklift are not modelled                  top 4 cm below the laser's plane.
-                                                      From a low sensor (0.3 m) A hides two
-                                                      thirds of it; from the sensors' 0.9 m
-                                                      mount nothing does. (From the right
-                                                      it would pass behind B and C, whose
-                                                      dark edges then meet a dark tine:
-                                                      their 5 m TPR fell to 0.72 and 0.49)
-F      cable Ø13 mm, catenary                         hangs from the front top bar at
-                                                      y = ±0.30 (a U), lowest 0.55 above the
-                                                      floor: near-vertical legs, a short
-                                                      near-horizontal bottom
-G, H   25 mm bars, vertical, 1.225 m                  hang from the front top bar at
-                                                      y = +0.65 / −0.65, down to z 0.55
-I      25 mm bar, horizontal, 1.75 m                  back plane between the back uprights,
-                                                      z 1.50
-J      cable Ø5 mm, horizontal, 1.75 m                front plane between the front
-                                                      uprights, z 0.20 (the lidar's plane)
-=====  =============================================  ======================================
-
-paper3 layout (Paper III, the older rig; same frame and reflector, letters as
-in paper4 where the meaning matches):
-
-=====  =============================================  ======================================
-A      cylinder Ø190 x 600 mm (the real build's),     lying on the floor, centre
-       glossy black                                   (0.45, 0.35, 0.095)
-B      cylinder Ø70 x 400 mm                          standing, centre (0.45, −0.40, 0.20)
-D      25 mm slanting spar, 70° (ladder)              back plane; foot (0.9875, −0.45, 0),
-                                                      leaning right onto the back-right upright
-E      25 mm horizontal spar (forks seen from the     front plane between the front uprights,
-       side)                                          z 0.35
-F      hose Ø12 mm                                    hangs straight down from the front top
-                                                      bar at y = 0 to z 0.70 (free end)
-=====  =============================================  ======================================
-
-The standards' rigs (en1525, iso3691-4, b56.5-2012) have no frame: they are
-the test cases of :func:`bumperlab.rig.standards.scene_placements` (one row
-per piece, the lowest in front, 0.3 m clear between rows, the first row's
-front in the rig's front plane; every piece at every position the standard
-names; B56.5's lying cylinder at 0° in the centre and 45° at the ends, its
-plate the other way round), named ``lying-centre``, ``standing-left``,
-``lying45-right``, ``plate45-centre`` …. The same reflector stands on a small
-post (item ``mount``: a 25 mm post and a 200 x 200 mm foot plate, behind the
-strip) left of the path, 0.3 m clear of the outermost piece; with no legs to
-see, the lidar ground truth gets the rig's yaw from the strip alone. Every
-case of a standard, one per trial, is
-:func:`bumperlab.rig.standards.compliance_placements`.
-
-The pallet (``pallet``) is a EUR pallet, 1200 x 800 x 144 mm
-(:mod:`bumperlab.rig.pallet`), lying across the path: its 1200 mm side along
-y, its front edge in the rig's front plane, centred on the rig's origin; the
-reflector stands on the same post, 0.3 m left of it. It is the low, wide
-obstacle that a floor fit must not take for the floor.
-
-Surfaces: every item has the ``surface`` asked for (black | grey | white),
-except paper3's A, which is glossy black when the rig is black (Paper III's
-lying cylinder was glossy; Paper IV's items are all non-reflective),
-B56.5's cylinders (always black: reflectance < 6 %), the
-frame and the reflector's mount (``frame``) and the reflector
-(``retroreflector``). The frame, the mount and the reflector are not evaluated.
+translation (``distance_m``, ``lateral_m``, 0) then a turn ``yaw_rad`` about z.
+So ``distance_m`` is the sensor origin (world x = 0) to the front plane.
+Models: ``paper4`` and ``paper3`` (a 1.8 m cube portal with the thesis'
+items A–J, a retro-reflector for the lidar ground truth), the standards'
+pieces (``en1525``, ``iso3691-4``, ``b56.5-2012``, :mod:`bumperlab.rig.standards`)
+and a EUR ``pallet``. Every item's size and place: ``docs/rigs.md``.
 """
 
 from __future__ import annotations

@@ -1,47 +1,13 @@
 """The safety standards' test pieces and where each standard places them.
 
-Thesis Table 2.3 (and SPEC §2), as modelled here:
-
-==========  ===============================  =======================  ======================
-standard    test pieces                      colour & material        placements
-==========  ===============================  =======================  ======================
-en1525      lying cylinder Ø200 x 600 mm,    human clothing (the      anywhere on the path:
-            standing cylinder Ø70 x 400 mm   rig's ``surface``)       the centre line
-iso3691-4   the same two cylinders (the      human clothing (the      centre and each end
-            draft the thesis cites)          rig's ``surface``)       of the path
-b56.5-2012  the two cylinders; a machinery   cylinders black,         centre and each end;
-            plate 500 x 500 mm               reflectance < 6 % (if    the lying cylinder
-                                             optical); plate: the     and the plate at 0°
-                                             rig's ``surface``        and 45° to the path
-==========  ===============================  =======================  ======================
-
-Geometry of a placement (vehicle/world frame, REP 103): the path runs along
-+x from the sensor, centred on y = 0; ``path_width_m`` is its width (B56.5:
-vehicle width + 0.5 m; default 1.5 m for a 1 m wide truck). "Centre" puts the
-piece's centre on the path's centre line, "left"/"right" on the path's left
-(+y) / right (−y) edge, so a piece at an end is half inside the path: the
-hardest case that still must stop the truck. A piece's nearest point (its
-front) is at ``distance_m`` ahead of the sensor. The lying cylinder lies
-across the path at 0° (its axis along y); "45°" turns it (and the plate) by
-45° about the vertical. The standing cylinder is round, so the standards'
-angles do not apply to it. The plate stands on the floor facing the path.
-
-The NIST flat target (500 x 100 mm, Bostelman), which was tested at 0° and 45°
-in the work that led to B56.5-2012, is item C of the paper4 rig
-(:data:`FLAT_TARGET`); Table 2.3 does not list it among B56.5's pieces, so it
-is not part of ``b56.5-2012`` here.
-
-:func:`compliance_placements` gives every test case at the standard's place:
-the cases are alternatives (one piece at a time, as a compliance test runs
-them) and may overlap. :func:`scene_placements` chooses cases that coexist in
-one scene (the rig :func:`bumperlab.rig.catalogue.build_rig` builds for a
-standard): one row per piece, the lowest piece in front so those behind show
-above it, 0.3 m clear between rows, the first row's front at ``distance_m``;
-each piece at every position, and a piece the standard turns shows each of
-its angles: the first such piece (B56.5's lying cylinder) at 0° in the centre
-and 45° at the ends, the next (the plate) the other way round. (Two
-orientations of one piece at one place cannot share a scene, and two pieces
-of the same height behind each other hide the rear one from a low sensor.)
+Thesis Table 2.3 and SPEC §2: EN 1525 and ISO 3691-4 use a lying cylinder
+Ø200 x 600 mm and a standing one Ø70 x 400 mm; B56.5-2012 adds a machinery
+plate 500 x 500 mm, its cylinders black (< 6 %), its lying cylinder and plate
+at 0° and 45°. The path runs along +x centred on y = 0, ``path_width_m`` wide
+(B56.5: vehicle width + 0.5 m); "left"/"right" put a piece's centre on the
+path's edge. :func:`compliance_placements` gives every case one at a time;
+:func:`scene_placements` the cases that coexist in one scene. The table and
+the placement rules in full: ``docs/rigs.md``.
 """
 
 from __future__ import annotations

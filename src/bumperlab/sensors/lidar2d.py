@@ -1,59 +1,13 @@
 """A planar pulsed lidar after the SICK LMS200, with finite beam spots.
 
-The model, step by step (defaults are the scenario's ``lidar2d`` keys):
-
-Scan geometry
-    ``fov_deg`` = 180° scanned in ``resolution_deg`` steps (0.25°, 0.5° or
-    1° on the LMS200; 361 beams at 0.5°), angle 0 straight ahead, positive to
-    the left. The real LMS200 scans only 100° at 0.25°; the model lets any
-    field be combined with any step. One mirror turn takes 1/75 s; the finer
-    steps interlace 2 (0.5°) or 4 (0.25°) turns, so a scan takes 1/37.5 s or
-    1/18.75 s (``frame_rate_hz`` overrides).
-Mount
-    At the vehicle front on its centre line, ``mount_height_m`` = 0.2 m above
-    the floor (the height of an AGV's safety laser), scan plane level
-    (``tilt_deg`` pitches it down). The vehicle origin is on the floor under
-    the sensor mount, so the default position is x = y = 0; the cameras sit
-    close above the laser (Paper IV: "all cameras are placed in front of the
-    robot, close to the laser range finder").
-Beam spot
-    Each beam leaves a ``exit_diameter_m`` = 10 mm aperture and diverges by
-    ``beam_divergence_deg`` = 0.25° (4.4 mrad, full angle), so its spot is
-    d(r) = 10 mm + 4.4 mrad · r: 23 mm at 3 m, 32 mm at 5 m, 41 mm at 7 m
-    (thesis: "a beam spot of a few cm"). ``subrays`` = 9 rays sample the
-    spot on an equal-area (Vogel) spiral over the 1/e² disc, Gaussian
-    weighted, the pattern turned by a random angle per beam (a Monte-Carlo
-    integral of the spot: an edge or a thin cable covers a random share).
-Echo
-    A sub-ray that hits a surface at distance r returns the energy
-    w · (ρ + g) · cos(i) / r², with w its share of the beam, ρ the surface's
-    infrared albedo (:func:`bumperlab.world.shading.albedo_at`), g its
-    retro-reflective gain and i the angle of incidence. The unit is a white
-    Lambertian target that fills the spot, face on, at 1 m.
-Pulse detection
-    Sub-returns closer together than ``pulse_length_m`` = 0.3 m (a pulse of
-    about 2 ns) overlap in the receiver and form one echo whose timing is
-    the energy-weighted mean range (a *mixed* range between an edge and its
-    background). Echoes further apart are separate pulses; the receiver stops
-    at the first one whose energy reaches ``detection_threshold`` = 2.5e-4
-    (a 1.6 % Lambertian target at 8 m; the IEC 61496-3 test target of 1.8 %
-    is seen out to 8.5 m). A thin cable that fills only part of the spot
-    therefore either wins (its range), merges with a close background (a
-    mixed range) or is missed (the wall behind it, or nothing).
-Range error
-    Gaussian, σ = ``range_sigma_m`` = 5 mm (the LMS200's statistical error,
-    1 σ, in mm mode) for echoes of at least 4x the threshold, growing as
-    1/√energy below that (shot-noise-limited timing of weak echoes). The
-    LMS200's ±15 mm systematic error is a per-unit offset and is not drawn.
-    Ranges are then quantised to ``range_resolution_m`` = 1 mm and limited
-    to ``max_range_m`` = 8 m (mm mode); anything further is no return.
-Intensity
-    The echo's energy times its range squared: the remission a Lambertian
-    surface filling the spot would need, 0–1 for ordinary surfaces (1 = a
-    white one, face on) and far above 1 for a retro-reflector.
-
-The sensor sees the scene through :meth:`Scene.cast` and
-:func:`albedo_at` only; what it misses, it misses for these reasons.
+A 180° scan (``resolution_deg`` 0.25/0.5/1°) at ``mount_height_m`` = 0.2 m;
+each beam's spot (10 mm + 4.4 mrad · r) is sampled by ``subrays`` rays whose
+echoes, w · (ρ + g) · cos(i) / r², merge within ``pulse_length_m`` into one
+pulse; the first pulse above ``detection_threshold`` gives the range (a thin
+cable wins, mixes with its background, or is missed), with 5 mm noise growing
+for weak echoes, 1 mm steps, 8 m range. It sees the scene through
+:meth:`Scene.cast` and :func:`albedo_at` only. The model and its numbers:
+``docs/decisions/014-lidar2d-model.md``.
 """
 
 from __future__ import annotations
