@@ -36,7 +36,7 @@ def _imports(path: Path):
 def test_a_stage_imports_only_what_lies_below_it(stage):
     allowed = FOUNDATIONS | set(STAGES[:STAGES.index(stage) + 1]) | EXTRA.get(stage, set())
     if stage == "rig":
-        allowed = {"rig", "geometry", "errors"}     # the lowest stage: not even the scenario
+        allowed = {"rig", "geometry", "errors", "registry"}   # the lowest stage: not even the scenario
     wrong = [f"{p.relative_to(SRC)}:{line} imports bumperlab.{mod}"
              for p in sorted((SRC / stage).rglob("*.py")) for line, mod in _imports(p)
              if mod not in allowed]

@@ -102,3 +102,36 @@ def test_a_registered_sensor_kind_is_built_by_make_sensor():
             parse_scenario({"version": 1, "name": "x", "sensors": [{"kind": "toy"}]})
     with pytest.raises(ValueError, match="unknown kind 'toy'"):
         make_sensor("t", SimpleNamespace(kind="toy"))
+
+
+def test_a_registered_preset_rig_and_evaluation_model_run_through_a_scenario():
+    # each is one object and one registration line (CONTRIBUTING.md)
+    from bumperlab.pipeline import evaluate
+    from bumperlab.registry import ENVIRONMENT_PRESETS, EVALUATION_MODELS, RIG_MODELS
+    from bumperlab.evaluation.evaluate import grid_model
+    from bumperlab.rig.catalogue import paper4_items
+    from bumperlab.scenario import parse_scenario
+    from bumperlab.world.environments import BASEMENT, Preset
+
+    def standing_cylinder_only(surface, path_width_m):
+        items, offset = paper4_items(surface, path_width_m)
+        return [it for it in items if not it.evaluated or it.name == "B"], offset
+
+    models_built = []
+
+    def counted_grid(*args, **kwargs):
+        models_built.append(kwargs.get("surface") is not None)
+        return grid_model(*args, **kwargs)
+
+    doc = {"version": 1, "name": "toys", "seed": 3, "ground_truth": "exact",
+           "environment": {"preset": "toy-room"}, "rig": {"model": "toy-rig", "distance_m": 3.0},
+           "evaluation": {"model": "toy-grid"}, "sensors": [{"kind": "kinect"}]}
+    with pytest.raises(InputError, match="toy-room"):
+        parse_scenario(doc)
+    with (ENVIRONMENT_PRESETS.patched("toy-room", Preset(BASEMENT.build, "plain", "plain")),
+          RIG_MODELS.patched("toy-rig", standing_cylinder_only),
+          EVALUATION_MODELS.patched("toy-grid", counted_grid)):
+        results, _, _ = evaluate(parse_scenario(doc))
+    objects = results["sensors"]["kinect"]["objects"]
+    assert list(objects) == ["B"] and objects["B"]["tpr"] > 0.5
+    assert True in models_built and False in models_built   # the item rule and the thesis rule

@@ -232,3 +232,32 @@ SENSORS = Registry("sensor kind", {
     "tof": "bumperlab.sensors.tof:TofCamera",
     "lidar2d": "bumperlab.sensors.lidar2d:Lidar2D",
 }, group="bumperlab.sensors")
+
+#: Environment presets, the scenario's ``environment.preset``: name →
+#: :class:`bumperlab.world.environments.Preset`.
+ENVIRONMENT_PRESETS = Registry("environment preset", {
+    "corridor": "bumperlab.world.environments:CORRIDOR",
+    "workshop": "bumperlab.world.environments:WORKSHOP",
+    "basement": "bumperlab.world.environments:BASEMENT",
+    "open-hall": "bumperlab.world.environments:OPEN_HALL",
+}, group="bumperlab.environments")
+
+#: Rig models, the scenario's ``rig.model``: name → a function
+#: ``(surface, path_width_m) -> (items, reflector_offset)`` in the rig's frame,
+#: or None for ``"none"`` (:func:`bumperlab.rig.catalogue.build_rig`).
+RIG_MODELS = Registry("rig model", {
+    "paper4": "bumperlab.rig.catalogue:paper4_items",
+    "paper3": "bumperlab.rig.catalogue:paper3_items",
+    "en1525": "bumperlab.rig.catalogue:en1525_items",
+    "b56.5-2012": "bumperlab.rig.catalogue:b56_5_items",
+    "iso3691-4": "bumperlab.rig.catalogue:iso3691_4_items",
+    "pallet": "bumperlab.rig.catalogue:pallet_items",
+    "none": None,
+}, group="bumperlab.rigs")
+
+#: Spatial models of the evaluation, the scenario's ``evaluation.model``: name →
+#: ``(cloud, angular_resolution, settings, surface=None) -> SpatialModel``.
+EVALUATION_MODELS = Registry("evaluation model", {
+    "grid": "bumperlab.evaluation.evaluate:grid_model",
+    "ndt": "bumperlab.evaluation.evaluate:ndt_model",
+}, group="bumperlab.evaluation_models")

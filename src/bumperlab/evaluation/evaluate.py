@@ -42,7 +42,6 @@ whether its 3 σ fits in half a cell.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -57,25 +56,29 @@ from bumperlab.evaluation.rates import confusion
 from bumperlab.evaluation.testpoints import TestPoints, generate_test_points
 from bumperlab.evaluation.visible import visible_surface
 from bumperlab.geometry import PointCloud
+from bumperlab.registry import EVALUATION_MODELS
 from bumperlab.scenario import Evaluation
 
 
-def _grid(cloud: PointCloud, angular_resolution, settings: Evaluation,
-          surface: np.ndarray | None = None) -> SpatialModel:
+def grid_model(cloud: PointCloud, angular_resolution, settings: Evaluation,
+               surface: np.ndarray | None = None) -> SpatialModel:
+    """The occupancy grid (:mod:`~bumperlab.evaluation.grid`) of ``cloud``, cells capped by ``surface``."""
     return OccupancyGrid.from_cloud(cloud, angular_resolution=angular_resolution,
                                     cell_m=settings.cell_m,
                                     occupied_fraction=settings.occupied_fraction,
                                     surface=surface)
 
 
-def _ndt(cloud: PointCloud, angular_resolution, settings: Evaluation,
-         surface: np.ndarray | None = None) -> SpatialModel:
+def ndt_model(cloud: PointCloud, angular_resolution, settings: Evaluation,
+              surface: np.ndarray | None = None) -> SpatialModel:
+    """The 3D-NDT map (:mod:`~bumperlab.evaluation.ndt`) of ``cloud``; ``surface`` is not used."""
     return NDTMap.from_cloud(cloud, cell_m=settings.cell_m)
 
 
-#: Spatial models by the name the scenario's ``evaluation.model`` uses:
-#: ``(cloud, angular_resolution, settings, surface=None) -> SpatialModel``.
-MODELS: dict[str, Callable[..., SpatialModel]] = {"grid": _grid, "ndt": _ndt}
+#: Spatial models by the name the scenario's ``evaluation.model`` uses (the
+#: registry's; a view): ``(cloud, angular_resolution, settings, surface=None)
+#: -> SpatialModel``.
+MODELS = EVALUATION_MODELS
 
 
 def build_model(cloud: PointCloud, *, angular_resolution: tuple[float, float],
@@ -98,7 +101,7 @@ def build_model(cloud: PointCloud, *, angular_resolution: tuple[float, float],
     SpatialModel
     """
     if settings.model not in MODELS:
-        raise ValueError(f"evaluation.model: must be one of {sorted(MODELS)}, "
+        raise ValueError(f"evaluation.model: must be one of {', '.join(MODELS)}, "
                          f"got {settings.model!r}")
     return MODELS[settings.model](cloud, angular_resolution, settings, surface=surface)
 

@@ -24,11 +24,13 @@ from bumperlab.rig.catenary import catenary_path
 from bumperlab.rig.items import Rig, RigItem
 from bumperlab.rig.pallet import PALLET_SIZE_M, pallet_parts
 from bumperlab.rig.primitives import Box, Tube, pose_tuple
+from bumperlab.registry import RIG_MODELS
 from bumperlab.rig.standards import (DEFAULT_PATH_WIDTH_M, FLAT_TARGET, LYING_HUMAN,
-                                     STANDARDS, STANDING_HUMAN, scene_placements)
+                                     STANDING_HUMAN, scene_placements)
 
-#: Every model :func:`build_rig` knows ("none" = an empty scene).
-MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none")
+#: Every model :func:`build_rig` knows ("none" = an empty scene): the
+#: registry's names (a view, so a registered model is one too).
+MODELS = RIG_MODELS
 
 #: Height of the 2D lidar's scan plane above the floor (SPEC §1), metres.
 LIDAR_HEIGHT_M = 0.2
@@ -280,6 +282,39 @@ def _reflector_on_stand(y_max: float) -> tuple[list[RigItem], tuple]:
     return [stand, reflector], offset
 
 
+# -- the models, registered in bumperlab.registry.RIG_MODELS: (surface, path width) -> items
+def paper4_items(surface: str, path_width_m: float) -> tuple[list[RigItem], tuple]:
+    """Paper IV's rig: items A–J, the frame and the reflector (rig frame), offset D."""
+    frame, offset = _paper_frame()
+    return _paper4_items(surface) + frame, offset
+
+
+def paper3_items(surface: str, path_width_m: float) -> tuple[list[RigItem], tuple]:
+    """Paper III's rig: its items, the frame and the reflector (rig frame), offset D."""
+    frame, offset = _paper_frame()
+    return _paper3_items(surface) + frame, offset
+
+
+def en1525_items(surface: str, path_width_m: float) -> tuple[list[RigItem], tuple]:
+    """EN 1525's pieces on the path's centre line, the reflector on its stand."""
+    return _standard_items("en1525", surface, path_width_m)
+
+
+def iso3691_4_items(surface: str, path_width_m: float) -> tuple[list[RigItem], tuple]:
+    """ISO 3691-4's pieces at the centre and each end of the path, the reflector."""
+    return _standard_items("iso3691-4", surface, path_width_m)
+
+
+def b56_5_items(surface: str, path_width_m: float) -> tuple[list[RigItem], tuple]:
+    """B56.5-2012's pieces, 0° and 45°, centre and ends of the path, the reflector."""
+    return _standard_items("b56.5-2012", surface, path_width_m)
+
+
+def pallet_items(surface: str, path_width_m: float) -> tuple[list[RigItem], tuple]:
+    """A EUR pallet lying across the path and the reflector on its stand."""
+    return _pallet_items(surface)
+
+
 def build_rig(model: str, *, distance_m: float, lateral_m: float = 0.0, yaw_rad: float = 0.0,
               surface: str = "black",
               path_width_m: float = DEFAULT_PATH_WIDTH_M) -> Rig | None:
@@ -287,7 +322,8 @@ def build_rig(model: str, *, distance_m: float, lateral_m: float = 0.0, yaw_rad:
 
     Parameters
     ----------
-    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none"}
+    model : str
+        A name of :data:`~bumperlab.registry.RIG_MODELS`.
     distance_m : float
         Sensor origin (world x = 0) to the rig's front plane, metres, >= 0.
     lateral_m : float
@@ -322,23 +358,17 @@ def build_rig(model: str, *, distance_m: float, lateral_m: float = 0.0, yaw_rad:
     >>> float(rig.item("frame").bounds()[0, 0])
     5.0
     """
-    if model not in MODELS:
-        raise InputError(f"unknown rig model {model!r}; known: {', '.join(MODELS)}")
+    if model not in RIG_MODELS:
+        raise InputError(RIG_MODELS.unknown(model))
     d = check_finite(distance_m, "distance_m", minimum=0.0)
     y = check_finite(lateral_m, "lateral_m")
     psi = check_finite(yaw_rad, "yaw_rad")
     check_surface(surface)
     width = check_finite(path_width_m, "path_width_m", minimum=1e-3)
-    if model == "none":
+    make = RIG_MODELS[model]
+    if make is None:      # "none": an empty scene
         return None
-    if model in STANDARDS:
-        items, offset = _standard_items(model, surface, width)
-    elif model == "pallet":
-        items, offset = _pallet_items(surface)
-    else:
-        frame_items, offset = _paper_frame()
-        tests = _paper4_items(surface) if model == "paper4" else _paper3_items(surface)
-        items = tests + frame_items
+    items, offset = make(surface, width)
     T = rig_pose(distance_m=d, lateral_m=y, yaw_rad=psi)
     return Rig(model=model, items=tuple(it.transformed(T) for it in items),
                T_world_rig=pose_tuple(T), reflector_offset=offset)

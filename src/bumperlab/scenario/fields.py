@@ -1,8 +1,8 @@
 """The pieces every scenario model shares: the strict base, key types, limits.
 
-The allowed names of presets, textures and rig models, the registry of
-stereo methods (:data:`STEREO_METHODS`, read when a scenario is validated,
-so a registered method is a valid ``method``), and the limits that bound
+The allowed textures, the registries of presets, rig models, evaluation
+models and stereo methods (read when a scenario is validated, so a
+registered name is a valid value), and the limits that bound
 what a stage can run (:data:`FLOOR_MARGIN_M`, :data:`MAX_RAYS_PER_CAST`,
 :data:`MAX_MOUNT_OFFSET_M`).
 """
@@ -15,12 +15,13 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from pydantic_core import PydanticCustomError
 
 from bumperlab.geometry import grid_side
-from bumperlab.registry import STEREO_METHODS, Registry
+from bumperlab.registry import (ENVIRONMENT_PRESETS, RIG_MODELS,
+                                STEREO_METHODS, Registry)
 
-PRESETS = ("corridor", "workshop", "basement", "open-hall")
+#: The preset names (the registry: a registered preset is valid too).
+PRESETS = ENVIRONMENT_PRESETS
 WALL_TEXTURES = ("brick", "gravel", "grass", "concrete", "plain", "none")
 FLOOR_TEXTURES = ("concrete", "tiles", "plain")
-RIG_MODELS = ("paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none")
 
 #: Points up to this height above the fitted floor are taken as floor and
 #: removed (:mod:`bumperlab.bumper.floor`), metres. Defined here, the lowest

@@ -6,7 +6,9 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from bumperlab.scenario.fields import DROP_OFF_MAX_M, FLOOR_MARGIN_M, _Strict, _upto
+from bumperlab.registry import ENVIRONMENT_PRESETS, EVALUATION_MODELS, RIG_MODELS
+from bumperlab.scenario.fields import (DROP_OFF_MAX_M, FLOOR_MARGIN_M, _Strict, _upto,
+                                       registered)
 from bumperlab.scenario.sensors import SensorConfig
 
 class Environment(_Strict):
@@ -15,7 +17,9 @@ class Environment(_Strict):
 
     Attributes
     ----------
-    preset : {"corridor", "workshop", "basement", "open-hall"}
+    preset : str
+        A name of :data:`~bumperlab.registry.ENVIRONMENT_PRESETS` (corridor,
+        workshop, basement, open-hall, and any registered).
     wall_texture, floor_texture : str, optional
         None: the preset's own; wall ``"none"`` builds no walls.
     illumination : float
@@ -28,7 +32,7 @@ class Environment(_Strict):
         :mod:`bumperlab.world.drop_off`); None: no edge.
     """
 
-    preset: Literal["corridor", "workshop", "basement", "open-hall"] = "workshop"
+    preset: registered(ENVIRONMENT_PRESETS) = "workshop"
     wall_texture: Literal["brick", "gravel", "grass", "concrete", "plain", "none"] | None = None
     floor_texture: Literal["concrete", "tiles", "plain"] | None = None
     illumination: Annotated[float, Field(gt=0, le=10)] = 1.0
@@ -42,8 +46,8 @@ class RigPlacement(_Strict):
 
     Attributes
     ----------
-    model : {"paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet", "none"}
-        ``"none"``: an empty scene; ``"pallet"``: a EUR pallet lying across the path.
+    model : str
+        A name of :data:`~bumperlab.registry.RIG_MODELS`; ``"none"``: an empty scene; ``"pallet"``: a EUR pallet lying across the path.
     distance_m : float
         Sensor origin to the rig's front plane along x, metres, in (0.3, 30].
     lateral_m : float
@@ -54,8 +58,7 @@ class RigPlacement(_Strict):
         Surface class of the test items.
     """
 
-    model: Literal["paper4", "paper3", "en1525", "b56.5-2012", "iso3691-4", "pallet",
-                   "none"] = "paper4"
+    model: registered(RIG_MODELS) = "paper4"
     distance_m: Annotated[float, Field(gt=0.3, le=30)] = 5.0
     lateral_m: Annotated[float, Field(ge=-10, le=10)] = 0.0
     yaw_deg: Annotated[float, Field(ge=-180, le=180)] = 0.0
@@ -74,8 +77,9 @@ class Evaluation(_Strict):
 
     Attributes
     ----------
-    model : {"grid", "ndt"}
-        Occupancy grid or 3D-NDT.
+    model : str
+        A name of :data:`~bumperlab.registry.EVALUATION_MODELS`: ``grid``
+        (occupancy grid) or ``ndt`` (3D-NDT).
     cell_m : float
         Cell edge, metres, in (0.01, 2].
     occupied_fraction : float
@@ -89,7 +93,7 @@ class Evaluation(_Strict):
         cell, the whole cloud). Both are computed and reported.
     """
 
-    model: Literal["grid", "ndt"] = "grid"
+    model: registered(EVALUATION_MODELS) = "grid"
     occupancy: Literal["item", "thesis"] = "item"
     cell_m: Annotated[float, Field(gt=0.01, le=2)] = 0.15
     occupied_fraction: Annotated[float, Field(gt=0, le=1)] = 0.1

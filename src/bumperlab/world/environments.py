@@ -1,4 +1,4 @@
-"""The four environment presets around the test rig.
+"""The environment presets around the test rig (:data:`~bumperlab.registry.ENVIRONMENT_PRESETS`).
 
 Layout rules every preset keeps (world frame, REP 103, metres):
 
@@ -34,22 +34,20 @@ property of the preset, the same for every scenario.
 from __future__ import annotations
 
 import zlib
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import Callable, NamedTuple
 
 import numpy as np
 import trimesh
 
+from bumperlab.registry import ENVIRONMENT_PRESETS
 from bumperlab.rig.primitives import Cylinder
 from bumperlab.world.drop_off import apply_drop_off
 from bumperlab.world.materials import environment_material, floor_material, wall_material
 from bumperlab.world.scene import PointLight, SceneObject
 
-#: Preset names, as the scenario file spells them.
-PRESETS = ("corridor", "workshop", "basement", "open-hall")
-
-#: preset -> (wall texture, floor texture) used when the scenario names none.
-DEFAULT_TEXTURES = {"corridor": ("plain", "tiles"), "workshop": ("brick", "concrete"),
-                    "basement": ("concrete", "concrete"), "open-hall": ("concrete", "concrete")}
+#: Preset names, as the scenario file spells them (the registry's; a view).
+PRESETS = ENVIRONMENT_PRESETS
 
 #: Visible ambient irradiance daylight adds (not scaled by ``illumination``).
 DAYLIGHT_AMBIENT = 0.6
@@ -58,6 +56,28 @@ DAYLIGHT_AMBIENT_IR = 5.0
 
 #: Mesh tolerance for environment cylinders (pipes, pillars): 2 mm.
 _ENV_TOLERANCE_M = 2e-3
+
+
+@dataclass(frozen=True)
+class Preset:
+    """One environment preset: how to build it and its defaults.
+
+    Attributes
+    ----------
+    build : callable
+        ``(walls, floor) -> (objects, lights, ambient, ambient_ir)``: walls a
+        :class:`~bumperlab.world.scene.Material` or None (no walls), floor a
+        Material; objects in the world frame with the layout rules above.
+    wall_texture, floor_texture : str
+        Textures used when the scenario names none.
+    floor_mirror : float
+        The floor's specular share (a glossy floor mirrors the scene).
+    """
+
+    build: Callable
+    wall_texture: str
+    floor_texture: str
+    floor_mirror: float = 0.0
 
 
 class EnvironmentParts(NamedTuple):
@@ -292,8 +312,10 @@ def _open_hall(walls, floor):
     return out, lights, 0.40, 0.01
 
 
-_BUILDERS = {"corridor": _corridor, "workshop": _workshop, "basement": _basement,
-             "open-hall": _open_hall}
+CORRIDOR = Preset(_corridor, "plain", "tiles", floor_mirror=0.03)
+WORKSHOP = Preset(_workshop, "brick", "concrete")
+BASEMENT = Preset(_basement, "concrete", "concrete")
+OPEN_HALL = Preset(_open_hall, "concrete", "concrete", floor_mirror=0.015)
 
 
 def build_environment(preset: str, *, wall_texture: str | None = None,
@@ -304,10 +326,10 @@ def build_environment(preset: str, *, wall_texture: str | None = None,
 
     Parameters
     ----------
-    preset : {"corridor", "workshop", "basement", "open-hall"}
+    preset : str
+        A name of :data:`~bumperlab.registry.ENVIRONMENT_PRESETS`.
     wall_texture : {"brick", "gravel", "grass", "concrete", "plain", "none"}, optional
-        ``"none"`` builds no walls; default: the preset's
-        (:data:`DEFAULT_TEXTURES`).
+        ``"none"`` builds no walls; default: the preset's (:class:`Preset`).
     floor_texture : {"concrete", "tiles", "plain"}, optional
         Default: the preset's. The corridor's floor is glossy whatever its
         texture.
@@ -327,17 +349,16 @@ def build_environment(preset: str, *, wall_texture: str | None = None,
         ``"background"``), PointLights, visible and near-infrared ambient
         irradiance.
     """
-    if preset not in _BUILDERS:
-        raise ValueError(f"unknown environment preset {preset!r}; known: {', '.join(PRESETS)}")
+    if preset not in ENVIRONMENT_PRESETS:
+        raise ValueError(ENVIRONMENT_PRESETS.unknown(preset))
     if not illumination > 0:
         raise ValueError(f"illumination must be positive, got {illumination!r}")
-    wall_default, floor_default = DEFAULT_TEXTURES[preset]
-    wall_texture = wall_default if wall_texture is None else wall_texture
-    floor_texture = floor_default if floor_texture is None else floor_texture
+    spec = ENVIRONMENT_PRESETS[preset]
+    wall_texture = spec.wall_texture if wall_texture is None else wall_texture
+    floor_texture = spec.floor_texture if floor_texture is None else floor_texture
     walls = None if wall_texture == "none" else wall_material(wall_texture)
-    mirror = {"corridor": 0.03, "open-hall": 0.015}.get(preset, 0.0)
-    floor = floor_material(floor_texture, mirror=mirror)
-    objects, lights, ambient, ambient_ir = _BUILDERS[preset](walls, floor)
+    floor = floor_material(floor_texture, mirror=spec.floor_mirror)
+    objects, lights, ambient, ambient_ir = spec.build(walls, floor)
     if drop_off_m is not None:
         objects = apply_drop_off(objects, floor=floor, walls=walls, drop_off_m=drop_off_m)
     lights = [PointLight(lp.position, lp.intensity * illumination) for lp in lights]
