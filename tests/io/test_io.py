@@ -1,4 +1,4 @@
-"""Files: atomic writes, PNG encodings, PLY round trip and bad PLY input."""
+"""Files: atomic writes, PNG encodings, PLY round trip and bad PLY input (plyfile)."""
 
 import warnings
 
@@ -10,7 +10,7 @@ from bumperlab.errors import InputError
 from bumperlab.io.atomic import staged_output, write_bytes_atomic
 from bumperlab.io.images import (depth_to_mm16, disparity_to_u16, encode_png, read_grey,
                                  unit_to_u8, write_png)
-from bumperlab.io.pointcloud import ply_bytes, read_ply_points, write_ply
+from bumperlab.io.pointcloud import ply_bytes, read_cloud, read_ply_points, write_ply
 
 
 def test_staged_output_moves_everything_on_success(tmp_path):
@@ -86,17 +86,18 @@ def test_ply_ascii(tmp_path):
     assert read_ply_points(tmp_path / "a.ply").tolist() == [[1, 2, 3], [4, 5, 6]]
 
 
-def test_ply_truncated_and_nan_refused(tmp_path):
+def test_ply_truncated_and_nan(tmp_path):
     data = ply_bytes(np.ones((10, 3)))
     (tmp_path / "t.ply").write_bytes(data[:-7])
-    with pytest.raises(InputError, match=r"t.ply: truncated PLY"):
+    with pytest.raises(InputError, match=r"t.ply: not a readable PLY file \(element 'vertex': "
+                                         r"row 9: .*early end-of-file\)$"):
         read_ply_points(tmp_path / "t.ply")
-    # written by another program (write_ply refuses NaN)
+    # written by another program (write_ply refuses NaN): kept raw, dropped by read_cloud
     (tmp_path / "n.ply").write_text("ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\n"
                                     "property float y\nproperty float z\nend_header\n"
-                                    + "1 1 1\n" * 3 + "1 nan 1\n1 1 1\n")
-    with pytest.raises(InputError, match=r"n.ply: point 3 has a NaN"):
-        read_ply_points(tmp_path / "n.ply")
+                                    + "1 1 1\n" * 3 + "1 nan 1\n2 2 2\n")
+    assert np.isnan(read_ply_points(tmp_path / "n.ply")[3, 1])
+    assert read_cloud(tmp_path / "n.ply").tolist() == [[1, 1, 1]] * 3 + [[2, 2, 2]]
     (tmp_path / "x.ply").write_text("hello")
     with pytest.raises(InputError, match="not a PLY"):
         read_ply_points(tmp_path / "x.ply")
@@ -172,29 +173,29 @@ def test_ply_skips_the_elements_before_the_vertices(tmp_path):
     assert read_ply_points(tmp_path / "a.ply").tolist() == [[1, 2, 3], [-4, 5, 6.5]]
 
 
-def test_ply_refuses_what_it_cannot_locate_or_decode(tmp_path):
+def test_ply_reads_list_properties_anywhere(tmp_path):
+    # plyfile walks list properties, so a face list before the vertices and a
+    # list inside the vertex element (which the old codec refused) are read
     faces = np.array([(3, (0, 1, 2))], dtype=[("n", "u1"), ("i", "<i4", (3,))])
     (tmp_path / "f.ply").write_bytes(_ply("binary_little_endian", [
         ("face", 1, ["list uchar int vertex_indices"], faces.tobytes()),
-        ("vertex", 1, ["float x", "float y", "float z"], np.zeros(3, "<f4").tobytes())]))
-    with pytest.raises(InputError, match=r"f.ply: PLY element 'face' before the vertices "
-                                         r"has a list property 'vertex_indices'"):
-        read_ply_points(tmp_path / "f.ply")
+        ("vertex", 1, ["float x", "float y", "float z"],
+         np.array([1.5, 2, 3], "<f4").tobytes())]))
+    assert read_ply_points(tmp_path / "f.ply").tolist() == [[1.5, 2, 3]]
     (tmp_path / "l.ply").write_bytes(_ply("ascii", [
         ("vertex", 1, ["list uchar int idx", "float x", "float y", "float z"],
-         ["3 1 2 3 0 0 0"])]))
-    with pytest.raises(InputError, match=r"l.ply: PLY vertex property 'idx' is a list"):
-        read_ply_points(tmp_path / "l.ply")
+         ["3 1 2 3 4 5 6"])]))
+    assert read_ply_points(tmp_path / "l.ply").tolist() == [[4, 5, 6]]
 
 
 @pytest.mark.parametrize("line,message", [
-    ("element vertex ten", "expected 'element NAME COUNT' with a count of 0 or more"),
-    ("element vertex", "expected 'element NAME COUNT'"),
-    ("element vertex -1", "with a count of 0 or more"),
-    ("property", "expected 'property TYPE NAME'"),
-    ("property int64 w", "unknown type 'int64'"),
-    ("property float x", "already has a property 'x'"),
-    ("end_headr", "not a PLY header keyword"),
+    ("element vertex ten", "line 3: expected integer count"),
+    ("element vertex", "line 3: expected \"element {name} {count}\""),
+    ("element vertex -1", "negative dimensions"),
+    ("property", "line 7: bad 'property' line"),
+    ("property int64 w", "line 7: field type 'int64' not in"),
+    ("property float x", "two properties with same name"),
+    ("end_headr", "line 7: expected one of"),
 ])
 def test_ply_refuses_a_malformed_header_line(tmp_path, line, message):
     lines = ["ply", "format binary_little_endian 1.0", "element vertex 10", "property float x",
@@ -205,8 +206,11 @@ def test_ply_refuses_a_malformed_header_line(tmp_path, line, message):
         lines.insert(-1, line)
     text = "\n".join(lines) + "\n"
     (tmp_path / "h.ply").write_bytes(text.encode() + np.ones(30, "<f4").tobytes())
-    with pytest.raises(InputError, match=rf"h.ply: PLY header line \d+ '.*': .*{message}"):
+    with pytest.raises(InputError) as exc:
         read_ply_points(tmp_path / "h.ply")
+    msg = str(exc.value)
+    assert msg.startswith(f"{tmp_path / 'h.ply'}: not a readable PLY file (") and "\n" not in msg
+    assert message in msg
 
 
 def test_ply_with_no_vertices_and_other_edges(tmp_path):
@@ -214,6 +218,8 @@ def test_ply_with_no_vertices_and_other_edges(tmp_path):
         (tmp_path / "z.ply").write_bytes(_ply(fmt, [
             ("vertex", 0, ["float x", "float y", "float z"], b"")]))
         assert read_ply_points(tmp_path / "z.ply").shape == (0, 3)
+        with pytest.raises(InputError, match=r"z.ply: no points$"):
+            read_cloud(tmp_path / "z.ply")
     write_ply(tmp_path / "m.ply", np.zeros((0, 3)), faces=np.zeros((0, 3)))
     assert read_ply_points(tmp_path / "m.ply").shape == (0, 3)
     # A header written with CRLF line ends reads as the same file.
@@ -225,11 +231,16 @@ def test_ply_with_no_vertices_and_other_edges(tmp_path):
         read_ply_points(tmp_path / "gone.ply")
     (tmp_path / "a.ply").write_bytes(_ply("ascii", [
         ("vertex", 2, ["float x", "float y", "float z"], ["0 0 0", "1 1"])]))
-    with pytest.raises(InputError, match=r"a.ply: PLY vertex 1 has 2 values, expected 3"):
+    with pytest.raises(InputError, match=r"a.ply: not a readable PLY file \(element 'vertex': "
+                                         r"row 1: property 'z': early end-of-line\)$"):
         read_ply_points(tmp_path / "a.ply")
     (tmp_path / "e.ply").write_bytes(_ply("ascii", [("face", 0, ["uchar n"], b"")]))
     with pytest.raises(InputError, match=r"e.ply: PLY has no vertex element"):
         read_ply_points(tmp_path / "e.ply")
+    (tmp_path / "w.ply").write_bytes(_ply("ascii", [("vertex", 1, ["float x", "float y"],
+                                                     ["1 2"])]))
+    with pytest.raises(InputError, match=r"w.ply: PLY vertices have no x, y, z properties$"):
+        read_ply_points(tmp_path / "w.ply")
 
 
 def test_read_grey_refuses_16_bit_and_reports_each_fault_in_one_line(tmp_path, capfd):
