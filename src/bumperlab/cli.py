@@ -306,6 +306,72 @@ def validate(scenario: Path = ScenarioArg):
     typer.echo(yaml.safe_dump(resolved_dict(sc), sort_keys=False), nl=False)
 
 
+BagArg = typer.Argument(..., help="A ROS 1 .bag, or a ROS 2 bag folder (sqlite3 or MCAP).",
+                        show_default=False, metavar="BAG")
+RecordingOpt = typer.Option(..., "--config", help="The recording's sensors, mounts and "
+                            "vehicle (RECORDING.yaml, version 1).", metavar="RECORDING.yaml")
+
+
+@app.command("bag-info")
+def bag_info(bag: Path = BagArg,
+             as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
+    """A bag's topics: message types, counts and rates.\f
+
+    ``bag`` as :data:`BagArg`; ``as_json``: ``--json``
+    (:func:`bumperlab.io.bags.bag_info`'s document).
+    """
+    from bumperlab.io.bags import bag_info as info
+
+    res = _guard(info, bag)
+    if as_json:
+        typer.echo(json.dumps(res, indent=2))
+        return
+    typer.echo(f"{printable(str(bag))}: {res['format']}, {res['messages']} messages, "
+               f"{res['duration_s']:.3f} s")
+    for topic, t in res["topics"].items():
+        rate = "-" if t["rate_hz"] is None else f"{t['rate_hz']:.2f} Hz"
+        typer.echo(f"  {printable(topic)}  {t['type']}  {t['count']}  {rate}")
+
+
+@app.command()
+def decide(cloud: Path = typer.Argument(..., help="A .pcd, .ply or .npy point cloud in the "
+                                        "first sensor's frame.", show_default=False,
+                                        metavar="CLOUD"),
+           config: Path = RecordingOpt,
+           as_json: bool = typer.Option(False, "--json", help="Print JSON.")):
+    """The bumper's decision (stop, slow, clear) for one point-cloud file.\f
+
+    ``cloud``, ``config`` and ``as_json`` as their help says
+    (:func:`bumperlab.replay.decide_cloud`).
+    """
+    from bumperlab.replay import decide_cloud
+
+    res = _guard(decide_cloud, cloud, config)
+    if as_json:
+        typer.echo(json.dumps(res, indent=2))
+    else:
+        near = res["nearest_obstacle_m"]
+        typer.echo(f"{res['decision'].upper()} ({res['points']} points"
+                   + ("" if near is None else f", nearest obstacle {near:.2f} m")
+                   + f"): {printable(res['reason'])}")
+
+
+@app.command()
+def replay(bag: Path = BagArg, config: Path = RecordingOpt, out: Path = OutOpt):
+    """Run the bumper on a recording frame by frame; writes replay.json.\f
+
+    ``bag``, ``config`` and ``out`` as their help says
+    (:func:`bumperlab.replay.replay`).
+    """
+    from bumperlab.io.outdir import check_out_dir
+    from bumperlab.replay import replay as run_replay
+
+    _guard(check_out_dir, out)
+    doc = _guard(run_replay, bag, config, out)
+    typer.echo(f"replayed {len(doc['frames'])} frames of {printable(str(bag))} → "
+               f"{printable(str(out))}/replay.json", err=True)
+
+
 def _raise(message: str):
     raise InputError(message)
 

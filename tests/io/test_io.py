@@ -412,3 +412,20 @@ def test_write_resolved_scenario_round_trips(tmp_path):
     assert again.sensors[0].name == "tof"
     assert again.model_dump(exclude={"sensors"}) == sc.model_dump(exclude={"sensors"})
     assert again.rig.distance_m == 3.5 and again.seed == 4
+
+
+def test_ply_bytes_layout_is_pinned():
+    # the bytes render/detect wrote before plyfile wrote them: same seed, same files
+    pts = np.array([[1.0, -2.0, 3.5], [0.25, 0.0, -1.0], [4.0, 5.0, 6.0]])
+    faces = np.array([[0, 1, 2]])
+    colors = np.array([[1, 2, 3], [4, 5, 6], [7, 8, 9]], np.uint8)
+    head = ("ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+            "property float y\nproperty float z\n")
+    assert ply_bytes(pts, faces=faces) == (
+        (head + "element face 1\nproperty list uchar int vertex_indices\nend_header\n").encode()
+        + pts.astype("<f4").tobytes() + b"\x03" + faces.astype("<i4").tobytes())
+    rec = np.zeros(3, [("p", "<f4", (3,)), ("c", "u1", (3,))])
+    rec["p"], rec["c"] = pts, colors
+    assert ply_bytes(pts, colors=colors) == (
+        (head + "property uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n")
+        .encode() + rec.tobytes())
