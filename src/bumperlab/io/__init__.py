@@ -1,4 +1,5 @@
-"""Files: point clouds, images, calibration, atomic writes."""
+"""Files: point clouds (PLY, PCD, .npy), ROS bags and messages, images, calibration,
+atomic writes."""
 
 from __future__ import annotations
 

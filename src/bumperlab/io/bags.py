@@ -26,6 +26,8 @@ IMAGE = "sensor_msgs/msg/Image"
 CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 LASERSCAN = "sensor_msgs/msg/LaserScan"
 TF = "tf2_msgs/msg/TFMessage"
+#: Old ROS 1 bags carry tf as tf/tfMessage (the same ``transforms`` list).
+TF_TYPES = (TF, "tf/msg/tfMessage")
 
 
 class Stamped(NamedTuple):
@@ -297,9 +299,9 @@ def read_transforms(path: str | Path) -> dict[tuple[str, str], np.ndarray]:
     """
     found: dict[tuple[str, str], np.ndarray] = {}
     with open_bag(path) as reader:
-        topics = [t for t in ("/tf_static", "/tf") if _topics(reader).get(t) == TF]
+        topics = [t for t in ("/tf_static", "/tf") if _topics(reader).get(t) in TF_TYPES]
     for topic in topics:
-        for _received, msg in iter_messages(path, topic, (TF,)):
+        for _received, msg in iter_messages(path, topic, TF_TYPES):
             for tr in msg.transforms:
                 key = (tr.header.frame_id.lstrip("/"), tr.child_frame_id.lstrip("/"))
                 if key not in found:
