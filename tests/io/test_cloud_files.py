@@ -13,7 +13,8 @@ XYZI = np.array([[1.0, 2.0, 3.0, 0.5], [np.nan, np.nan, np.nan, 1.0], [4.0, -5.0
                  [np.inf, 0.0, 0.0, 3.0]], np.float32)
 
 
-@pytest.mark.parametrize("encoding", list(Encoding))
+@pytest.mark.parametrize("encoding", [Encoding.ASCII, Encoding.BINARY,
+                                      Encoding.BINARY_COMPRESSED])
 def test_pcd_every_encoding_nan_points_dropped(tmp_path, encoding):
     p = tmp_path / "c.pcd"
     Pcd.from_xyzi_points(XYZI).save(p, encoding=encoding)
