@@ -20,7 +20,6 @@ Writes ``OUT_DIR/<scene>/<sensor>.npz`` (points, origin) and
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path

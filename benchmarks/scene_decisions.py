@@ -1,7 +1,7 @@
 """Decisions of the demo's 9 scenes and the 12 empty scenes (the code on PYTHONPATH)."""
 import json, sys
 from bumperlab.campaign.demo import demo_scenarios
-from bumperlab.pipeline import evaluate, simulate_and_detect
+from bumperlab.pipeline import simulate_and_detect
 from bumperlab.scenario import parse_scenario
 from bumperlab.bumper.decision import fuse_decisions
 

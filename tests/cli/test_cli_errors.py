@@ -47,7 +47,7 @@ def test_help_for_every_command():
 
 def test_unknown_dataset_exit_2():
     r = _bumperlab("stereo-eval", "--dataset", "kitti")
-    assert r.returncode == 2 and "unknown dataset" in r.stderr
+    assert r.returncode == 2 and "kitti: not a folder (--dataset: 'motorcycle' or a " in r.stderr
 
 
 def test_foreign_out_folder_refused(tmp_path):

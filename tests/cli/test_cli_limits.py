@@ -101,7 +101,7 @@ def test_a_bad_value_is_shown_cut_to_80_characters():
                         "rig": {"model": big}, big: 1})
     msg = str(exc.value)
     assert len(msg) < 600, len(msg)
-    assert f"rig.model: must be one of 'paper4', " in msg
+    assert "rig.model: must be one of 'paper4', " in msg
     assert f"(got '{'x' * 79}... (10,000,002 characters))" in msg
     assert f"{'x' * 80}... (10,000,000 characters): unknown key" in msg
 

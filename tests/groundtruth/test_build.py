@@ -7,7 +7,6 @@ from bumperlab.errors import InputError
 from bumperlab.geometry import make_pose, rot_z
 from bumperlab.groundtruth import GroundTruth, ground_truth_exact, ground_truth_from_lidar
 from bumperlab.groundtruth import build
-from bumperlab.rig.primitives import pose_tuple
 
 
 @pytest.fixture

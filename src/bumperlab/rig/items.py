@@ -7,7 +7,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 import trimesh
 
-from bumperlab.rig.primitives import Primitive
 
 #: Surface classes a rig item may have; the world turns them into materials.
 SURFACES = ("black", "grey", "white", "glossy-black", "retroreflector", "frame")

@@ -24,9 +24,10 @@ The package: :mod:`~bumperlab.scenario.fields` (shared key types and limits),
 name is importable from ``bumperlab.scenario``.
 """
 
+from bumperlab.registry import RIG_MODELS, STEREO_METHODS
 from bumperlab.scenario.fields import (DROP_OFF_MAX_M, FLOOR_MARGIN_M, FLOOR_TEXTURES,
                                        MAX_MOUNT_OFFSET_M, MAX_RAYS_PER_CAST, PRESETS,
-                                       RIG_MODELS, STEREO_METHODS, WALL_TEXTURES)
+                                       WALL_TEXTURES)
 from bumperlab.scenario.loader import (MAX_SCENARIO_BYTES, load_scenario, parse_scenario,
                                        resolved_dict)
 from bumperlab.scenario.models import (MAX_VEHICLE_STOPPING_M, RESERVED_NAMES, Environment,

@@ -15,8 +15,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from pydantic_core import PydanticCustomError
 
 from bumperlab.geometry import grid_side
-from bumperlab.registry import (ENVIRONMENT_PRESETS, RIG_MODELS,
-                                STEREO_METHODS, Registry)
+from bumperlab.registry import ENVIRONMENT_PRESETS, Registry
 
 #: The preset names (the registry: a registered preset is valid too).
 PRESETS = ENVIRONMENT_PRESETS

@@ -12,8 +12,9 @@ from typing import Annotated, ClassVar, Literal, Union, get_args
 from pydantic import (AfterValidator, AliasChoices, BeforeValidator, Field, field_validator,
                       model_validator)
 
+from bumperlab.registry import STEREO_METHODS
 from bumperlab.scenario.fields import (MAX_DISPARITIES, MAX_RAYS_PER_CAST,
-                                       SEARCH_MAX_DISTANCE_M, STEREO_METHODS, Baseline,
+                                       SEARCH_MAX_DISTANCE_M, Baseline,
                                        MountOffset, SquareCount, _Strict, _list_as_tuple, _odd,
                                        _resolution, _upto, registered)
 

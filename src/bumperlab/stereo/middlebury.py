@@ -1,4 +1,4 @@
-"""Every stereo method on the Middlebury 2014 Motorcycle pair (``bumperlab stereo-eval``).
+"""Every stereo method on a Middlebury pair: the shipped Motorcycle or a folder (``stereo-eval``).
 
 The pair ships with scikit-image (:func:`skimage.data.stereo_motorcycle`):
 500 x 741 px, already a quarter of the Middlebury full size (2964 px wide),
@@ -191,16 +191,19 @@ def _opencv(kind: str, left, right, dmin: int, num: int) -> np.ndarray:
 #: spans are measured up to a third shorter in metres than they are.
 MOTORCYCLE_FOCAL_PX = 3979.911 * SHIPPED_SCALE
 MOTORCYCLE_BASELINE_M = 0.193001
+#: Its principal points' offset at the quarter size (Middlebury's ``doffs``), pixels.
+MOTORCYCLE_DOFFS_PX = 124.343 * SHIPPED_SCALE
+#: Its ``ndisp`` (270 at full size) at the quarter size.
+MOTORCYCLE_NDISP = 68
 
 
-def _runner(method: str, left, right, dmin: int, num: int):
+def _runner(method: str, left, right, dmin: int, num: int, focal_px: float, baseline_m: float):
     if method in REFERENCES:
         return lambda: _opencv(method, left, right, dmin, num)
     options = {k: v for k, v in DATASET_OPTIONS.items() if k in get_method(method).defaults}
-    # span filling measures spans in metres: the pair's calibration at this size
-    f = MOTORCYCLE_FOCAL_PX * (left.shape[1] / 741.0)
+    # span filling measures spans in metres: the pair's calibration
     return lambda: match_pair(method, left, right, min_disparity=dmin, num_disparities=num,
-                              focal_px=f, baseline_m=MOTORCYCLE_BASELINE_M, **options)
+                              focal_px=focal_px, baseline_m=baseline_m, **options)
 
 
 def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: int = 3) -> dict:
@@ -222,6 +225,41 @@ def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: 
         ``{"dataset": "motorcycle", "methods": {name: {"bad2", "density",
         "ms", ...}}, "scale", "shape", "min_disparity", "num_disparities"}``.
     """
+    left, right, truth = load_motorcycle(scale)
+    focal_px = MOTORCYCLE_FOCAL_PX * (left.shape[1] / 741.0)
+    out = evaluate_pair(left, right, truth, focal_px=focal_px, baseline_m=MOTORCYCLE_BASELINE_M,
+                        dataset="motorcycle", methods=methods, repeats=repeats)
+    return {**out, "scale": scale}
+
+
+def evaluate_pair(left: np.ndarray, right: np.ndarray, truth: np.ndarray, *, focal_px: float,
+                  baseline_m: float, dataset: str, ndisp: int | None = None, methods=None,
+                  repeats: int = 3) -> dict:
+    """Score every method on one rectified pair with a ground truth.
+
+    The disparity range follows the ground truth (:func:`truth_range`),
+    capped by the dataset's ``ndisp`` where it gives one; no other setting
+    follows the dataset.
+
+    Parameters
+    ----------
+    left, right : (h, w) uint8
+    truth : (h, w) float
+        Left disparity, pixels; nan = unknown.
+    focal_px, baseline_m : float
+        The pair's calibration (pixels, metres), for span filling's metric limit.
+    dataset : str
+        Its name in the output.
+    ndisp : int, optional
+        The dataset's bound on the disparity range.
+    methods, repeats
+        As :func:`evaluate_motorcycle`.
+
+    Returns
+    -------
+    dict
+        ``{"dataset", "methods", "shape", "min_disparity", "num_disparities"}``.
+    """
     known = eval_methods()
     chosen = list(known if methods is None else methods)
     unknown = [m for m in chosen if m not in known]
@@ -230,12 +268,13 @@ def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: 
                          f"{', '.join(known)}")
     if repeats < 1:
         raise ValueError(f"stereo-eval: repeats must be >= 1, got {repeats}")
-    left, right, truth = load_motorcycle(scale)
     dmin, num = truth_range(truth)
+    if ndisp is not None:
+        num = min(num, max(16, -(-(int(ndisp) - dmin) // 16) * 16))
     results = {}
     with single_thread():
         for method in chosen:
-            run = _runner(method, left, right, dmin, num)
+            run = _runner(method, left, right, dmin, num, focal_px, baseline_m)
             disparity = run()  # warm-up (compiles numba kernels on a cold cache)
             times = []
             for _ in range(repeats):
@@ -248,5 +287,5 @@ def evaluate_motorcycle(*, methods=None, scale: float = SHIPPED_SCALE, repeats: 
                 entry["matches"] = int(np.isfinite(disparity).sum())
                 entry["false_match_share"] = s["false_1px"]
             results[method] = entry
-    return {"dataset": "motorcycle", "methods": results, "scale": scale,
-            "shape": list(left.shape), "min_disparity": dmin, "num_disparities": num}
+    return {"dataset": dataset, "methods": results, "shape": list(left.shape),
+            "min_disparity": dmin, "num_disparities": num}

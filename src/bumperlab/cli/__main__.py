@@ -1,0 +1,5 @@
+"""``python -m bumperlab.cli``: the ``bumperlab`` command."""
+
+from bumperlab.cli import main
+
+main()
