@@ -13,6 +13,7 @@ from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prio
 from bumperlab.bumper.floor_disparity import (floor_disparities, floor_faults,
                                               floor_unvouched_reason)
 from bumperlab.bumper.floor_gap import floor_gap
+from bumperlab.bumper.floor_seen import floor_seen, floor_unseen_reason
 from bumperlab.bumper.freshness import decision_age_faults
 from bumperlab.bumper.image_checks import frame_image_faults
 from bumperlab.bumper.monitor import MIN_3D_POINTS, FaultMonitor, age_faults, point_faults
@@ -61,7 +62,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
        STOP in the stop zone, else at least SLOW.
     6. A camera rig's depth scale against the floor the mount expects
        (:mod:`~bumperlab.bumper.floor_disparity`): off, STOP; the floor in
-       view but not confirming it, at least SLOW.
+       view but not confirming it, at least SLOW. A rig's CLEAR vouches for
+       the path's floor only as far as the rig sees it: not seen from the
+       view's near edge to the stop zone's end, SLOW
+       (:mod:`~bumperlab.bumper.floor_seen`).
     7. With a ``clock``: the frame's age when the decision is made
        (:func:`~bumperlab.bumper.freshness.decision_age_faults`).
 
@@ -257,6 +261,14 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         # SLOW, not STOP: a floor too plain or too glossy to judge is no fault
         # of the sensor; its depths are unverified, not known to be wrong
         decision = BumperDecision(Decision.SLOW, None, 0, unvouched)
+    if decision.decision is Decision.CLEAR:
+        # SLOW, not STOP: floor the rig does not see may be a drop-off, or a
+        # floor too plain or dim to match; obstacle points that hide it are
+        # already a STOP or SLOW, and positive evidence of a gap is floor_gap's
+        unseen = floor_unseen_reason(floor_seen(images, volume, floor_height_m=prior_height_m),
+                                     volume)
+        if unseen:
+            decision = BumperDecision(Decision.SLOW, None, 0, unseen)
     if decision.decision is Decision.CLEAR and planar:
         reason = _scan_plane_reason(volume, crossing, prior_height_m)
         if reason:
