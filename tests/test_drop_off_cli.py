@@ -79,3 +79,20 @@ def test_a_rig_beyond_the_edge_is_refused(tmp_path):
     assert line.endswith(" m, beyond environment.drop_off_m (4 m): it must stand on the floor "
                          "before the edge")
     assert not (tmp_path / "o").exists()
+
+
+def test_the_trinocular_alone_says_slow_where_it_does_not_see_the_floor(tmp_path):
+    """Workshop, the floor ends at 3 m, the trinocular alone: the sparse-edge
+    matcher sees neither the concrete floor nor the ground beyond the edge, so
+    no rule of the point cloud fires (75e6dd7: CLEAR). The floor check of the
+    images does see the floor, to the band that holds the edge (bands of 0.5 m
+    ending at the stop zone's end, 6.31 m): SLOW, naming the distance."""
+    p = _scenario(tmp_path, "workshop", sensors="{kind: trinocular}")
+    r = _run("run", p, "--out", tmp_path / "o")
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "o" / "results.json").read_text())
+    bumper = res["sensors"]["trinocular"]["bumper"]
+    assert bumper["decision"] == "slow", bumper
+    assert bumper["reason"].startswith("floor seen only to x ≈ 3.31 m of the stop zone "
+                                       "(to x = 6.31 m)"), bumper
+    assert res["bumper"]["decision"] == "slow"
