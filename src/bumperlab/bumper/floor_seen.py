@@ -16,9 +16,10 @@ are correlated with the warped partner over shifts along the epipolar axis
 (:func:`band_correlations`). The band's floor is *confirmed* by a pair when
 the correlation has a local maximum within the floor's tolerance
 (:data:`FLOOR_TOL_M` of height, at least 1 px) that stands out of the
-sensor noise: ``z = c·sqrt(n / A) >= MIN_Z``, with ``n`` the band's pixels
-and ``A`` the correlation area of the filtered white noise (the variance of
-the correlation of two independent noise images is ``A / n``). A glossy
+sensor noise: ``z = c·sqrt(n / A)``, with ``n`` the band's pixels and ``A``
+the correlation area of the filtered white noise (the variance of the
+correlation of two independent noise images is ``A / n``); the pairs' ``z``
+(those > 0) added in quadrature reach :data:`MIN_Z`. A glossy
 floor adds its reflection's peak elsewhere; the floor's own texture still
 gives a local maximum at 0. The floor is *seen to* the near edge of the first
 band, from the view's near edge on, that no pair confirms
@@ -44,7 +45,8 @@ FLOOR_TOL_M = 0.15
 #: Band-pass of both images before correlating, Gaussian σ in pixels: the
 #: small one halves the sensor noise, the large one removes shading.
 BANDPASS_SIGMAS_PX = (1.0, 3.0)
-#: Smallest noise-normalised correlation of a confirmed band.
+#: Smallest noise-normalised correlation (both pairs, in quadrature) of a
+#: confirmed band.
 MIN_Z = 4.0
 
 _PAIRS = (("right", "Left–Right", True), ("up", "Up–Left", False))
@@ -65,7 +67,7 @@ class FloorSeen:
     pairs : tuple of str
         The pairs' names, in the order of ``z``'s columns.
     confirmed : (k,) bool
-        Some pair's ``z`` reaches :data:`MIN_Z`.
+        The pairs' positive ``z``, added in quadrature, reach :data:`MIN_Z`.
     """
 
     band_x_m: np.ndarray
@@ -228,8 +230,8 @@ def floor_seen(capture, volume, *, floor_height_m: float = 0.0) -> FloorSeen | N
 
     Notes
     -----
-    Cost: ~25 ms of CPU at 640 x 480 (two warps and band-passes, ~20 shifts
-    of ~35 000 pixels per pair).
+    Cost: ~70 ms of CPU at 640 x 480 (the floor point of every pixel twice,
+    two warps and band-passes, ≤ 22 shifts of ~40 000 pixels per pair).
     """
     cams = getattr(capture, "images", None)
     if not isinstance(cams, Mapping) or "left" not in cams or "right" not in cams:
