@@ -9,7 +9,8 @@ Groups: ``tune`` (seeds 0-2: the scenes the numbers were chosen on: drops at
 m with auto exposure, and the four presets empty, textured and plain),
 ``check`` (the same kinds of scene on seeds 5-9, rendered after the numbers
 were fixed), ``empty`` (the 12 empty scenes: 4 presets x seeds 0-2),
-``demo`` (the demo's 9 scenes, all three sensors). Writes
+``demo`` (the demo's 9 scenes, all three sensors), ``empty-more`` (the four
+presets empty on seeds 7-9, after the numbers were fixed). Writes
 ``OUT_DIR/<scene>.pkl`` (scenario, and per sensor: capture, cloud, the
 decision as rendered); prints each sensor's decision.
 """
@@ -67,6 +68,7 @@ def groups():
         "empty": [_sc(f"empty-{p}-{s}", s, p) for p in PRESETS for s in range(3)],
         "check": _drops("check", (5, 6, 7, 8, 9)) + _extra("check", (5, 6, 7, 8, 9)),
         "demo": demo_scenarios(),
+        "empty-more": [_sc(f"more-empty-{p}-s{s}", s, p) for p in PRESETS for s in (7, 8, 9)],
     }
 
 
