@@ -160,15 +160,21 @@ def path_floor_pixels(camera, T_left: np.ndarray, volume, band_x_m: np.ndarray, 
                 & (x >= band_x_m[0]) & (x < band_x_m[-1]))
     index = np.flatnonzero(keep)
     band = np.searchsorted(band_x_m, x.ravel()[index], side="right") - 1
-    # a band is whole when its near edge's ends project inside the margin
+    return index, band, _whole_bands(camera, T, volume, band_x_m, floor_height_m, m)
+
+
+def _whole_bands(camera, T, volume, band_x_m, floor_height_m, margin_px) -> np.ndarray:
+    """(k,) bool: the bands whose near edge's ends project inside the image less the margin."""
+    half = 0.5 * volume.path_width_m
     ends = np.array([[xe, volume.center_y_m + s * half, floor_height_m]
                      for xe in band_x_m[:-1] for s in (-1.0, 1.0)])
     cam_pts = (ends - T[:3, 3]) @ T[:3, :3]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = camera.fx * cam_pts[:, 0] / cam_pts[:, 2] + camera.cx
         v = camera.fy * cam_pts[:, 1] / cam_pts[:, 2] + camera.cy
+    m, w, h = int(margin_px), int(camera.width), int(camera.height)
     inside = (cam_pts[:, 2] > 0) & (u >= m) & (u <= w - 1 - m) & (v >= m) & (v <= h - 1 - m)
-    return index, band, inside.reshape(-1, 2).all(axis=1)
+    return inside.reshape(-1, 2).all(axis=1)
 
 
 def band_correlations(left: np.ndarray, warped: np.ndarray, index: np.ndarray, band: np.ndarray,
@@ -230,7 +236,7 @@ def floor_seen(capture, volume, *, floor_height_m: float = 0.0) -> FloorSeen | N
 
     Notes
     -----
-    Cost: ~70 ms of CPU at 640 x 480 (the floor point of every pixel twice,
+    Cost: ~50 ms of CPU at 640 x 480 (the floor point of every pixel,
     two warps and band-passes, ≤ 22 shifts of ~40 000 pixels per pair).
     """
     cams = getattr(capture, "images", None)
@@ -251,7 +257,7 @@ def floor_seen(capture, volume, *, floor_height_m: float = 0.0) -> FloorSeen | N
     # the bands wholly in view; the floor's disparity at their far edges,
     # through the larger baseline (a bound for both pairs), and the floor's
     # tolerance there, at least 1 px
-    whole = path_floor_pixels(cam, T, volume, edges, floor_height_m=floor_height_m)[2]
+    whole = _whole_bands(cam, T, volume, edges, float(floor_height_m), 0)
     if not whole.any():
         return None
     edges = edges[int(np.argmax(whole)):]
@@ -317,8 +323,10 @@ def floor_unseen_reason(seen: FloorSeen | None, volume) -> str | None:
         return None
     x = seen.seen_to_m
     k = int(np.argmin(seen.confirmed))
+    both = float(np.sqrt((np.where(np.isfinite(seen.z[k]), np.maximum(seen.z[k], 0.0),
+                                   0.0) ** 2).sum()))
     zs = ", ".join(f"{p} z = {z:.1f}" if np.isfinite(z) else f"{p} no peak"
-                   for p, z in zip(seen.pairs, seen.z[k]))
+                   for p, z in zip(seen.pairs, seen.z[k])) + f", together {both:.1f}"
     return (f"floor seen only to x ≈ {x:.2f} m of the stop zone (to "
             f"x = {volume.stop_end_x_m:.2f} m): the path's floor at {seen.band_x_m[k]:.2f}.."
             f"{seen.band_x_m[k + 1]:.2f} m does not match at the floor's disparity ({zs}; "
