@@ -44,3 +44,21 @@ def test_refuses_impossible_inputs(bad):
         stopping_distance(**{**args, **bad})
     with pytest.raises(ValueError):
         sensor_reaction_time(0.1, 0.0)
+
+
+def test_detection_frames_add_frame_periods_to_t1_and_s():
+    """A detector that needs 3 frames reports 2 frame periods later: at
+    15 Hz and 2.78 m/s, S grows by 1.1 x 2.78 x 2 / 15 = 0.4077 m."""
+    from types import SimpleNamespace
+
+    from bumperlab.bumper.stopping import from_vehicle, sensor_reaction_time
+
+    assert sensor_reaction_time(0.05, 15.0, detection_frames=3) == pytest.approx(0.25)
+    veh = SimpleNamespace(speed_mps=2.78, braking_distance_m=5.0, truck_reaction_s=0.1,
+                          measuring_error_m=0.1, foot_clearance_m=0.15)
+    one = from_vehicle(veh, detector_latency_s=0.05, frame_rate_hz=15.0)
+    three = from_vehicle(veh, detector_latency_s=0.05, frame_rate_hz=15.0, detection_frames=3)
+    assert three - one == pytest.approx(1.1 * 2.78 * 2 / 15.0)
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError):
+            sensor_reaction_time(0.05, 15.0, detection_frames=bad)

@@ -27,11 +27,15 @@ def _check_nonneg(**values: float) -> None:
             raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
 
 
-def sensor_reaction_time(latency_s: float, frame_rate_hz: float) -> float:
+def sensor_reaction_time(latency_s: float, frame_rate_hz: float, *,
+                         detection_frames: int = 1) -> float:
     """Sensor system reaction time t1, seconds.
 
     Worst case: an obstacle appears just after a frame was exposed, so it is
     captured one frame period later and reported after the detector's latency.
+    A detector that reports an obstacle only once it has seen it in
+    ``detection_frames`` frames (a temporal filter,
+    :mod:`bumperlab.bumper.temporal`) reports it that many frame periods later.
 
     Parameters
     ----------
@@ -39,21 +43,28 @@ def sensor_reaction_time(latency_s: float, frame_rate_hz: float) -> float:
         Time from exposure to decision (capture, matching, decision), seconds.
     frame_rate_hz : float
         Frames per second of the sensor (> 0).
+    detection_frames : int
+        Frames in which an obstacle must be seen before it is reported (>= 1).
 
     Returns
     -------
     t1 : float
-        ``latency_s + 1 / frame_rate_hz``, seconds.
+        ``latency_s + detection_frames / frame_rate_hz``, seconds.
 
     Examples
     --------
     >>> round(sensor_reaction_time(0.1, 25.0), 6)
     0.14
+    >>> round(sensor_reaction_time(0.1, 25.0, detection_frames=3), 6)
+    0.22
     """
     _check_nonneg(latency_s=latency_s)
     if not (math.isfinite(frame_rate_hz) and frame_rate_hz > 0):
         raise ValueError(f"frame_rate_hz must be a finite number > 0, got {frame_rate_hz!r}")
-    return float(latency_s) + 1.0 / float(frame_rate_hz)
+    if isinstance(detection_frames, bool) or int(detection_frames) != detection_frames \
+            or detection_frames < 1:
+        raise ValueError(f"detection_frames must be an integer >= 1, got {detection_frames!r}")
+    return float(latency_s) + int(detection_frames) / float(frame_rate_hz)
 
 
 def stopping_distance(*, speed_mps: float, sensor_reaction_s: float, truck_reaction_s: float,
@@ -101,7 +112,8 @@ def stopping_distance(*, speed_mps: float, sensor_reaction_s: float, truck_react
     return float(wear_factor * travel + measuring_error_m + foot_clearance_m)
 
 
-def from_vehicle(vehicle_cfg, *, detector_latency_s: float, frame_rate_hz: float) -> float:
+def from_vehicle(vehicle_cfg, *, detector_latency_s: float, frame_rate_hz: float,
+                 detection_frames: int = 1) -> float:
     """Stopping distance S for a scenario's ``vehicle`` block and one sensor.
 
     Parameters
@@ -113,6 +125,9 @@ def from_vehicle(vehicle_cfg, *, detector_latency_s: float, frame_rate_hz: float
         The sensor's exposure-to-decision latency, seconds.
     frame_rate_hz : float
         The sensor's frame rate, Hz.
+    detection_frames : int
+        Frames an obstacle must be seen in before it counts (>= 1; see
+        :func:`sensor_reaction_time`).
 
     Returns
     -------
@@ -121,7 +136,8 @@ def from_vehicle(vehicle_cfg, *, detector_latency_s: float, frame_rate_hz: float
     """
     return stopping_distance(
         speed_mps=vehicle_cfg.speed_mps,
-        sensor_reaction_s=sensor_reaction_time(detector_latency_s, frame_rate_hz),
+        sensor_reaction_s=sensor_reaction_time(detector_latency_s, frame_rate_hz,
+                                               detection_frames=detection_frames),
         truck_reaction_s=vehicle_cfg.truck_reaction_s,
         braking_distance_m=vehicle_cfg.braking_distance_m,
         measuring_error_m=vehicle_cfg.measuring_error_m,
