@@ -9,7 +9,7 @@ obstacle counted (CLEAR) or when the decision comes from a fault.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -50,12 +50,18 @@ class BumperDecision:
         Obstacle points that counted (in the volume, in large clusters).
     reason : str
         One line a safety engineer can read.
+    obstacle_rule : ObstacleRule or None
+        What the obstacle-point part of a frame's decision rests on, for a
+        later stage to redo it (:mod:`bumperlab.bumper.temporal`); None when
+        the decision does not rest on obstacle points (a fault, a drop-off's
+        STOP): pass it on as it is. Not compared, not in :meth:`to_dict`.
     """
 
     decision: Decision
     nearest_obstacle_m: float | None
     n_obstacle_points: int
     reason: str
+    obstacle_rule: ObstacleRule | None = field(default=None, compare=False, repr=False)
 
     def to_dict(self) -> dict:
         """The results.json ``bumper`` block (CONTRACT), plus evidence keys.
@@ -70,6 +76,34 @@ class BumperDecision:
                                        else float(self.nearest_obstacle_m)),
                 "n_obstacle_points": int(self.n_obstacle_points),
                 "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class ObstacleRule:
+    """The obstacle-point part of one frame's decision, separated from the rest.
+
+    A frame's decision is the obstacle verdict (:func:`decide` on the points
+    above the floor) unless that is CLEAR, and then ``otherwise``.
+
+    Attributes
+    ----------
+    otherwise : BumperDecision
+        The frame's decision had no obstacle point counted: what its other
+        rules (sensor range, drop-off in the slow zone, floor not vouched,
+        scan plane) say.
+    heights_m : (n,) float
+        Height above the fitted floor of each point of the obstacle cloud
+        returned beside the decision (same order), metres.
+    volume : DetectionVolume
+        The volume the frame judged.
+    decide_options : dict
+        The keyword options the frame passed to :func:`decide`.
+    """
+
+    otherwise: BumperDecision
+    heights_m: np.ndarray = field(compare=False, repr=False)
+    volume: DetectionVolume | None = None
+    decide_options: dict = field(default_factory=dict)
 
 
 def stop_for_faults(faults: Iterable[str]) -> BumperDecision:

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
 from bumperlab.bumper.coverage import measured_end_faults, reach_x_m
-from bumperlab.bumper.decision import BumperDecision, Decision, decide, stop_for_faults
+from bumperlab.bumper.decision import (BumperDecision, Decision, ObstacleRule, decide,
+                                       stop_for_faults)
 from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
 from bumperlab.bumper.floor_disparity import (floor_disparities, floor_faults,
                                               floor_unvouched_reason)
@@ -45,7 +47,8 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
                     front_x_m: float = 0.0, slow_length_m: float | None = None,
                     min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
                     in_view=None, scan_plane=None, distance=None, min_range_m: float = 0.0,
-                    clock=None, dense: bool = False) -> tuple[BumperDecision, PointCloud]:
+                    clock=None, dense: bool = False,
+                    detection_frames: int = 1) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
     1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
@@ -158,6 +161,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     Returns
     -------
     decision : BumperDecision
+        Unless it is a fault's or a drop-off's STOP, with its
+        ``obstacle_rule`` (:class:`~bumperlab.bumper.decision.ObstacleRule`):
+        the verdict the frame's other rules give without obstacle points,
+        and the obstacle points' heights above the fitted floor (for
+        :func:`~bumperlab.bumper.temporal.temporal_decision`).
     obstacles : PointCloud
         The points above the floor, vehicle frame (empty on a fault).
     """
@@ -191,7 +199,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
 
     stop_length = from_vehicle(vehicle_cfg, detector_latency_s=detector_latency_s,
-                               frame_rate_hz=frame_rate_hz)
+                               frame_rate_hz=frame_rate_hz, detection_frames=detection_frames)
     volume = DetectionVolume.from_vehicle(vehicle_cfg, stop_length_m=stop_length,
                                           slow_length_m=slow_length_m, front_x_m=front_x_m,
                                           floor_margin_m=floor_margin_m)
@@ -241,8 +249,14 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     levelled_points = obstacles.points.copy()
     levelled_points[:, 2] = np.compress(above, height)
     levelled = PointCloud(levelled_points, origin)
-    decision = decide(levelled, volume, min_cluster_points=min_cluster_points,
-                      min_cluster_extent_m=min_cluster_extent_m, voxel_m=voxel_m)
+    decide_options = dict(min_cluster_points=min_cluster_points,
+                          min_cluster_extent_m=min_cluster_extent_m, voxel_m=voxel_m)
+    obstacle_decision = decide(levelled, volume, **decide_options)
+    # the rules below judge a path with no obstacle point counted; they run
+    # either way, so that a later stage that redoes the obstacle verdict
+    # (the temporal filter) keeps them (ObstacleRule.otherwise)
+    decision = (obstacle_decision if obstacle_decision.decision is Decision.CLEAR else
+                BumperDecision(Decision.CLEAR, None, 0, "no obstacle point counted"))
     # the stop zone ends at front_x_m + S, measured from the sensor's origin
     if decision.decision is Decision.CLEAR and reach < volume.stop_end_x_m:
         decision = BumperDecision(Decision.SLOW, None, 0,
@@ -264,6 +278,10 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
             # STOP, so a planar lidar beside a 3D sensor would otherwise stop
             # the truck on every clear path
             decision = BumperDecision(Decision.SLOW, None, 0, reason)
+    rule = ObstacleRule(decision, levelled_points[:, 2], volume, decide_options)
+    if obstacle_decision.decision is not Decision.CLEAR:
+        decision = obstacle_decision
+    decision = replace(decision, obstacle_rule=rule)
     if clock is not None:
         # judged when the decision is made, after the work (not before it)
         faults = decision_age_faults(timestamp_s, float(clock()), latency_s=detector_latency_s,
