@@ -6,6 +6,7 @@ import pytest
 from bumperlab.bumper import Decision, FaultMonitor
 from bumperlab.bumper.stopping import from_vehicle
 from bumperlab.geometry import PointCloud
+from bumperlab.scenario import Vehicle
 
 
 def test_stopping_distance_of_the_test_agv(vehicle, timing):
@@ -424,3 +425,41 @@ def test_a_tof_whose_threshold_blanks_the_black_rig_slows_instead_of_clearing():
     assert out.decision.decision is Decision.STOP, out.decision.reason
     assert "does not measure the end of its stop zone (x = 2.92..3.14 m)" in out.decision.reason
     assert "5 outside its field of view" in out.decision.reason
+
+
+def test_the_obstacle_rule_keeps_what_the_frame_says_without_obstacle_points(scene, run):
+    """A box 4 m ahead seen by a sensor of 4.5 m range: the decision is the
+    box's STOP; its ObstacleRule says SLOW (the range cannot vouch) for a path
+    without obstacle points, carries one height per returned obstacle point
+    (above the fitted floor, the tilted one too) and the volume judged; a
+    fault has no rule."""
+    rng = np.random.default_rng(31)
+    pc = scene.cloud(scene.floor(rng, pitch_deg=1.0), scene.box(rng, x=(4.0, 4.3)))
+    d, obstacles = run(pc, sensor_range_m=4.5)
+    rule = d.obstacle_rule
+    assert d.decision is Decision.STOP
+    assert rule.otherwise.decision is Decision.SLOW and "cannot vouch" in rule.otherwise.reason
+    assert rule.heights_m.shape == (len(obstacles),)
+    p = obstacles.points
+    floor_z = np.tan(np.deg2rad(1.0)) * p[:, 0]          # the floor rises 7 cm by 4 m
+    assert np.allclose(rule.heights_m, p[:, 2] - floor_z, atol=0.02)
+    assert rule.volume.stop_length_m == pytest.approx(
+        from_vehicle(Vehicle(speed_mps=2.78, braking_distance_m=5.0), detector_latency_s=0.1,
+                     frame_rate_hz=25.0))
+    assert rule.decide_options["min_cluster_points"] == 10
+    clear, _ = run(scene.cloud(scene.floor(rng)), sensor_range_m=20.0)
+    assert clear.decision is Decision.CLEAR and clear.obstacle_rule.otherwise == clear
+    fault, _ = run(None)
+    assert fault.decision is Decision.STOP and fault.obstacle_rule is None
+
+
+def test_detection_frames_lengthen_the_volume(scene, run, vehicle, timing):
+    rng = np.random.default_rng(32)
+    pc = scene.cloud(scene.floor(rng))
+    one, _ = run(pc)
+    three, _ = run(pc, detection_frames=3)
+    s3 = from_vehicle(vehicle, detector_latency_s=timing.latency_s,
+                      frame_rate_hz=timing.frame_rate_hz, detection_frames=3)
+    assert three.obstacle_rule.volume.stop_length_m == pytest.approx(s3)
+    assert s3 - one.obstacle_rule.volume.stop_length_m == pytest.approx(
+        1.1 * vehicle.speed_mps * 2 / timing.frame_rate_hz)

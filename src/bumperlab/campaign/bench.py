@@ -1,15 +1,16 @@
 """``bumperlab bench``: speed figures as JSON (targets live here, never in tests).
 
-Three benchmarks, each also a script in the source tree's ``benchmarks/``
+Four benchmarks, each also a script in the source tree's ``benchmarks/``
 (thin wrappers over the functions here, so that an installed bumperlab has
 the command too):
 
 - :func:`bench_trinocular`: one trinocular frame against ``cv2.StereoBM`` on
   one pair (CONTRACT ``bench``);
 - :func:`bench_render`: rendering one trinocular frame set;
-- :func:`bench_depth`: one frame of each depth sensor (Kinect v1, SR3000 TOF).
+- :func:`bench_depth`: one frame of each depth sensor (Kinect v1, SR3000 TOF);
+- :func:`bench_temporal`: the temporal bumper stage per frame.
 
-:func:`run_bench` runs the three; its JSON names, per figure, the scene the
+:func:`run_bench` runs the four; its JSON names, per figure, the scene the
 figure was measured on (``scenes``) and the timed runs its median is of
 (``repeats``), as the benchmarks do not share one scene.
 """
@@ -260,6 +261,89 @@ def bench_depth(repeats: int = 3) -> dict:
     return out
 
 
+# -- the temporal bumper stage -------------------------------------------------------
+
+#: Points of the temporal stage's typical clouds (the issue's 5 000-30 000).
+TEMPORAL_POINTS = (5000, 30000)
+TEMPORAL_SCENE = ("synthetic obstacle cloud in image order (a wall 10 m ahead, racks both "
+                  "sides, a bar 3 m ahead), truck at 1 m/s, 15 Hz")
+
+
+def temporal_cloud(n: int, seed: int = 0) -> np.ndarray:
+    """(n, 3) obstacle points, vehicle frame, z above the floor, in image order.
+
+    Half on a wall 10 m ahead, 40 % on rack faces 1.5 m to both sides, 10 %
+    on a bar 3 m ahead; sorted by height, then bearing, as a camera's rows
+    hand them over (the grid's memory access follows that order).
+    """
+    rng = np.random.default_rng(seed)
+    n_wall, n_rack = n // 2, (2 * n) // 5
+    wall = np.column_stack([10.0 + rng.normal(0, 0.05, n_wall), rng.uniform(-4, 4, n_wall),
+                            rng.uniform(0.1, 2.5, n_wall)])
+    side = np.where(rng.random(n_rack) < 0.5, -1.5, 1.5)
+    rack = np.column_stack([rng.uniform(1.0, 10.0, n_rack), side + rng.normal(0, 0.02, n_rack),
+                            rng.uniform(0.1, 2.5, n_rack)])
+    n_bar = n - n_wall - n_rack
+    bar = np.column_stack([3.0 + rng.normal(0, 0.01, n_bar), rng.uniform(-0.03, 0.03, n_bar),
+                           rng.uniform(0.1, 1.5, n_bar)])
+    pts = np.vstack([wall, rack, bar])
+    order = np.lexsort((np.arctan2(pts[:, 1], pts[:, 0]), np.round(pts[:, 2], 2)))
+    return pts[order]
+
+
+def bench_temporal(repeats: int = 60) -> dict:
+    """CPU time of the temporal stage per frame (:mod:`bumperlab.bumper.temporal`).
+
+    A drive at 1 m/s and 15 Hz past :func:`temporal_cloud` (the cloud moves
+    toward the truck as the truck drives), default settings, free space over
+    the detection volume; ``repeats`` frames after ``repeats`` warm-up
+    frames (JIT, a filled grid). Target: at most 2 ms per frame (the
+    processing budget S counts, ``TemporalSettings.processing_s``).
+
+    Returns
+    -------
+    dict
+        ``temporal_update_ms`` (median CPU ms of ``TemporalFilter.update``
+        on 30 000 points), ``temporal_update_5k_ms`` (on 5 000),
+        ``temporal_decision_ms`` (update and :func:`decide` on the confirmed
+        points, 30 000), ``temporal_budget_ms``, ``repeats``, ``scene``.
+    """
+    from bumperlab.bumper.decision import decide
+    from bumperlab.bumper.temporal import TemporalFilter, TemporalSettings
+    from bumperlab.bumper.volume import DetectionVolume
+    from bumperlab.geometry import PointCloud
+
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    volume = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0, stop_length_m=4.0)
+    origin = np.array([0.0, 0.0, 0.9])
+    out: dict = {}
+    for n in TEMPORAL_POINTS:
+        cloud = temporal_cloud(n)
+        f = TemporalFilter(TemporalSettings())
+        update_ms, decision_ms = [], []
+        for k in range(2 * repeats):
+            x = k / 15.0                      # 1 m/s: the scene comes 6.7 cm closer a frame
+            pts = cloud - [x, 0.0, 0.0]
+            c0 = time.process_time()
+            conf = f.update(pts, (x, 0.0, 0.0), k / 15.0, volume=volume, origin=origin,
+                            range_m=12.0)
+            c1 = time.process_time()
+            decide(PointCloud(conf.points, origin), volume)
+            c2 = time.process_time()
+            if k >= repeats:
+                update_ms.append(1e3 * (c1 - c0))
+                decision_ms.append(1e3 * (c2 - c0))
+        key = "temporal_update_ms" if n == max(TEMPORAL_POINTS) else f"temporal_update_{n // 1000}k_ms"
+        out[key] = round(float(np.median(update_ms)), 4)
+        if n == max(TEMPORAL_POINTS):
+            out["temporal_decision_ms"] = round(float(np.median(decision_ms)), 4)
+    out["temporal_budget_ms"] = 1e3 * TemporalSettings().processing_s
+    out["repeats"] = repeats
+    out["scene"] = TEMPORAL_SCENE
+    return out
+
+
 # -- the command --------------------------------------------------------------------
 
 #: The figures of each benchmark that :func:`run_bench` names a scene for.
@@ -268,6 +352,7 @@ FIGURES = {
                    "calibration_check_ms"),
     "render": ("frame_ms", "frame_cpu_ms", "split_ms"),
     "depth": ("kinect_frame_ms", "kinect_valid", "tof_frame_ms", "tof_valid"),
+    "temporal": ("temporal_update_ms", "temporal_update_5k_ms", "temporal_decision_ms"),
 }
 
 
@@ -351,4 +436,5 @@ def run_bench(*, repeats: int = 25) -> dict:
         "trinocular": bench_trinocular(repeats=repeats, post=floor_and_decision),
         "render": bench_render(repeats=3),
         "depth": bench_depth(repeats=3),
+        "temporal": bench_temporal(repeats=60),
     })
