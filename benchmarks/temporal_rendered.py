@@ -9,12 +9,15 @@ share of frames, from the third in which the rig is in range, whose nearest
 obstacle lies within 0.3 m of the rig's nearest surface, single-frame and
 temporal, and the decisions.
 
-``python benchmarks/temporal_rendered.py [ENV ...]`` (default: workshop corridor).
+``python benchmarks/temporal_rendered.py [ENV ...]`` (default: workshop corridor);
+it leaves ``drive-ENV.pkl`` (each frame's decision and obstacle cloud) in
+the working directory.
 """
 
 from __future__ import annotations
 
 import json
+import pickle
 import sys
 
 import numpy as np
@@ -48,8 +51,11 @@ def frame(env: str, distance_m: float, k: int):
     return out, scenario, nearest
 
 
-def drive(env: str, settings: TemporalSettings) -> dict:
+def drive(env: str, settings: TemporalSettings, *, keep: str | None = None) -> dict:
+    """One drive's figures; ``keep``: pickle every frame's decision and
+    obstacle cloud there (to replay the temporal stage with other settings)."""
     f = TemporalFilter(settings)
+    frames = []
     n = int(round((START_M - END_M) / (SPEED_MPS / RATE_HZ))) + 1
     rows = []
     for k in range(n):
@@ -64,10 +70,15 @@ def drive(env: str, settings: TemporalSettings) -> dict:
             detection_frames=settings.confirm_frames)
         td = temporal_decision(d, obstacles, None, f, (x, 0.0, 0.0), t,
                                range_m=sensor.max_range_m, in_view=sensor.in_view)
+        frames.append((d, obstacles, (x, 0.0, 0.0), t, truth))
         rows.append({"k": k, "rig_m": round(truth, 3), "single": d.decision.value,
                      "single_nearest_m": d.nearest_obstacle_m, "temporal": td.decision.value,
                      "temporal_nearest_m": td.nearest_obstacle_m})
         print(json.dumps({"env": env, **rows[-1]}), flush=True)
+
+    if keep:
+        with open(keep, "wb") as fh:
+            pickle.dump(frames, fh)
 
     def share(key):
         judged = rows[2:]      # the rig is in range from the first frame
@@ -81,4 +92,5 @@ def drive(env: str, settings: TemporalSettings) -> dict:
 if __name__ == "__main__":
     envs = sys.argv[1:] or ["workshop", "corridor"]
     for env in envs:
-        print(json.dumps({"summary": drive(env, TemporalSettings())}), flush=True)
+        print(json.dumps({"summary": drive(env, TemporalSettings(), keep=f"drive-{env}.pkl")}),
+              flush=True)

@@ -72,6 +72,21 @@ def test_a_phantom_at_a_fixed_distance_from_the_moving_truck_is_never_confirmed(
         assert max(confirmed_frames(clouds, odo)) == 0, ahead
 
 
+@pytest.mark.parametrize("ratio", [0.3, 0.45])
+def test_a_phantom_of_repeated_bars_drifting_with_the_truck_is_never_confirmed(ratio):
+    """A mismatch of bars at Z lies at ratio x Z (the issue's: 1.0-1.5 m with
+    the rig at 3.3 m): the rig from 6 m to 1.5 m at 1 m/s, the phantom comes
+    closer at ratio x 1 m/s and drifts forward through the world at the rest;
+    never confirmed. The rig's own bar, world-static, is."""
+    rng = np.random.default_rng(14)
+    x_true, odo = poses(67)
+    rig = [6.0 - x for x in x_true]
+    phantoms = [bar(rng, ratio * z, y=0.1, sigma=0.002 * (ratio * z) ** 2) for z in rig]
+    assert max(confirmed_frames(phantoms, odo)) == 0
+    real = [bar(rng, z, y=0.1, sigma=0.002 * z ** 2) for z in rig]
+    assert min(confirmed_frames(real, odo)[N + 2:]) >= 100
+
+
 def test_a_real_static_bar_is_confirmed_in_exactly_n_frames_and_stays():
     """A bar 5 m ahead at the start (static in the world): none of its points
     in the first N - 1 frames, most of them from frame N on, in every frame."""

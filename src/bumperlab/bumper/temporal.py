@@ -287,22 +287,11 @@ class TemporalFilter:
             raise ValueError(f"pose and t_s must be finite, got {pose.tolist()}, {t_s!r}")
         if t_s <= self._last_t_s:
             raise ValueError(f"t_s must increase: {t_s!r} after {self._last_t_s!r}")
+        band, footprint = _band_and_footprint(volume, s.max_range_m)
         self._previous_t_s, self._last_t_s = self._last_t_s, float(t_s)
         self._frame += 1
         frame, st = self._frame, self._state
         o = np.asarray(origin, dtype=float).reshape(3)
-        if volume is not None and math.hypot(volume.slow_end_x_m, abs(volume.center_y_m)
-                                             + 0.5 * volume.path_width_m) > s.max_range_m:
-            raise ValueError(f"the volume reaches beyond max_range_m ({s.max_range_m:g} m): "
-                             "points there would never be confirmed")
-        if volume is None:
-            band = np.array([-np.inf, np.inf, s.max_range_m])
-            footprint = np.array([np.inf, -np.inf, np.inf, -np.inf])   # empty
-        else:
-            band = np.array([volume.floor_margin_m, volume.vehicle_height_m, s.max_range_m])
-            half = 0.5 * volume.path_width_m
-            footprint = np.array([volume.front_x_m, volume.slow_end_x_m,
-                                  volume.center_y_m - half, volume.center_y_m + half])
         period = t_s - self._previous_t_s
         approach = grid.approach_masks(s.cell_m, s.window_frames, period, s.approach_mps)
         mask, world_xy = grid.hit_cells(pts, band, footprint, pose, o[:2], frame, s.cell_m,
@@ -340,6 +329,20 @@ class TemporalFilter:
                                in_view=in_view, floor_height_m=floor_height_m)
             self._free_cache = (key, space)
         return self._free_cache[1]
+
+
+def _band_and_footprint(volume: DetectionVolume | None, max_range_m: float):
+    """(3,) z band and range, (4,) x0, x1, y0, y1 footprint for :func:`grid.hit_cells`."""
+    if volume is None:
+        return (np.array([-np.inf, np.inf, max_range_m]),
+                np.array([np.inf, -np.inf, np.inf, -np.inf]))       # no footprint
+    half = 0.5 * volume.path_width_m
+    if math.hypot(volume.slow_end_x_m, abs(volume.center_y_m) + half) > max_range_m:
+        raise ValueError(f"the volume reaches beyond max_range_m ({max_range_m:g} m): "
+                         "points there would never be confirmed")
+    return (np.array([volume.floor_margin_m, volume.vehicle_height_m, max_range_m]),
+            np.array([volume.front_x_m, volume.slow_end_x_m, volume.center_y_m - half,
+                      volume.center_y_m + half]))
 
 
 def _to_vehicle(points: np.ndarray, pose: np.ndarray) -> np.ndarray:

@@ -334,9 +334,10 @@ def bench_temporal(repeats: int = 60) -> dict:
             if k >= repeats:
                 update_ms.append(1e3 * (c1 - c0))
                 decision_ms.append(1e3 * (c2 - c0))
-        key = "temporal_update_ms" if n == max(TEMPORAL_POINTS) else f"temporal_update_{n // 1000}k_ms"
+        full = n == max(TEMPORAL_POINTS)
+        key = "temporal_update_ms" if full else f"temporal_update_{n // 1000}k_ms"
         out[key] = round(float(np.median(update_ms)), 4)
-        if n == max(TEMPORAL_POINTS):
+        if full:
             out["temporal_decision_ms"] = round(float(np.median(decision_ms)), 4)
     out["temporal_budget_ms"] = 1e3 * TemporalSettings().processing_s
     out["repeats"] = repeats
