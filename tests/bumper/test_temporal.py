@@ -366,3 +366,18 @@ def test_an_obstacle_coming_toward_the_truck_is_confirmed():
     assert min(confirmed_frames(fronts, odo)[N - 1:]) >= 150
     static_only = TemporalSettings(approach_mps=0.0)
     assert np.mean([c >= 10 for c in confirmed_frames(fronts, odo, static_only)[N:]]) < 0.2
+
+
+def test_a_person_crossing_the_path_is_confirmed():
+    """A person's front (0.4 m wide) 4 m ahead crossing at 1.4 m/s (9 cm a
+    frame, its width in 4.3 frames, fewer than N): from frame N on, at least
+    a quarter of its points are confirmed (by the hits it left in the two
+    cells beside; the decision needs 10); with approach_mps = 0 mostly lost."""
+    rng = np.random.default_rng(15)
+    x_true, odo = poses(25)
+    fronts = [np.column_stack([4.0 - x + rng.normal(0, 0.01, 200),
+                               -1.0 + 1.4 * k * DT + rng.uniform(-0.2, 0.2, 200),
+                               rng.uniform(0.1, 1.8, 200)]) for k, x in enumerate(x_true)]
+    assert min(confirmed_frames(fronts, odo)[N - 1:]) >= 50
+    static_only = TemporalSettings(approach_mps=0.0)
+    assert np.mean([c >= 10 for c in confirmed_frames(fronts, odo, static_only)[N:]]) < 0.5

@@ -21,6 +21,10 @@ import numpy as np
 
 #: Key of a slot that holds no cell yet.
 NO_CELL = np.iinfo(np.int32).min
+#: Cells beside a hit cell (either side) whose past hits count for an object
+#: crossing the path (see :func:`_approach_confirmed`; more let the layers of
+#: a rendered rig's phantoms confirm each other).
+LATERAL_CELLS = 2
 #: Bearing bins of the nearest hit per bearing: 0.5 degrees each (a 0.1 m
 #: cell at 11 m).
 BEARING_BINS = 720
@@ -92,11 +96,12 @@ def _aged_bits(s, frame, window, history, last_frame):
 
 @numba.njit(cache=True)
 def _approach_confirmed(s, kx, ky, frame, cell, side, confirm, window, heading, approach,
-                        key_x, key_y, history, last_frame):
+                        key_x, key_y, history, last_frame, hit_frame, lateral=LATERAL_CELLS):
     """N of M with the hits an object coming at up to the approach speed
     could have left in the cells ahead of this one (along ``heading``) or
-    beside it (either side), never behind: a phantom that drifts forward
-    with the truck left its past hits behind."""
+    beside it (either side), never behind (a phantom that drifts forward
+    with the truck left its past hits behind), and only from cells it has
+    left (not hit this frame)."""
     own = _aged_bits(s, frame, window, history, last_frame)
     acc = own
     cx, cy = (kx + 0.5) * cell, (ky + 0.5) * cell
@@ -107,10 +112,15 @@ def _approach_confirmed(s, kx, ky, frame, cell, side, confirm, window, heading, 
             dx, dy = -heading[1], heading[0]
         else:
             dx, dy = heading[1], -heading[0]
-        for j in range(len(approach)):
+        for j in range(len(approach) if arm == 0 else min(len(approach), lateral)):
             s2, kx2, ky2 = _slot(cx + (j + 1) * cell * dx, cy + (j + 1) * cell * dy, cell, side)
-            if key_x[s2] == kx2 and key_y[s2] == ky2 and s2 != s:
-                acc |= _aged_bits(s2, frame, window, history, last_frame) & np.int64(approach[j])
+            if key_x[s2] != kx2 or key_y[s2] != ky2 or s2 == s:
+                continue
+            bits = _aged_bits(s2, frame, window, history, last_frame)
+            # a mover has left the cells it came from; something still there
+            # now (a farther layer of the same phantoms) vouches for nothing
+            if not bits & 1 and hit_frame[s2] != frame:
+                acc |= bits & np.int64(approach[j])
     return acc != own and _popcount(acc) >= confirm
 
 
@@ -213,7 +223,7 @@ def hit_cells(points, band, footprint, pose, origin_xy, frame, cell, side, confi
             if not conf[s] and hit_frame[s] == frame and len(approach):
                 conf[s] = _approach_confirmed(s, kx, ky, frame, cell, side, confirm, window,
                                               heading, approach, key_x, key_y, history,
-                                              last_frame)
+                                              last_frame, hit_frame)
         confirmed[i] = conf[s]
     return confirmed, world_xy
 
