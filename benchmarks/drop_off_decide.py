@@ -24,6 +24,7 @@ from bumperlab.geometry import PointCloud
 from bumperlab.pipeline import NOMINAL_TIMING, STREAM_DETECT, sensor_key, stream
 from bumperlab.scenario import Scenario
 from bumperlab.sensors import make_sensor
+from bumperlab.bumper.settings import BumperSettings, SensorView
 
 
 def main(out: str, pattern: str = "*", rates: bool = False) -> None:
@@ -37,11 +38,7 @@ def main(out: str, pattern: str = "*", rates: bool = False) -> None:
             sensor = make_sensor(name, cfg)
             z = np.load(d / f"{name}.npz")
             rate, latency = NOMINAL_TIMING[sensor.kind]
-            dec, _ = bumper_decision(
-                PointCloud(z["points"], z["origin"]), sc.vehicle, detector_latency_s=latency,
-                frame_rate_hz=rate, rng=stream(sc.seed, STREAM_DETECT, sensor_key(name)),
-                min_cluster_points=10, sensor_range_m=sensor.max_range_m,
-                in_view=sensor.in_view, dense=sensor.kind in ("kinect", "tof"))
+            dec, _ = bumper_decision(PointCloud(z['points'], z['origin']), sc.vehicle, detector_latency_s=latency, frame_rate_hz=rate, rng=stream(sc.seed, STREAM_DETECT, sensor_key(name)), settings=BumperSettings(min_cluster_points=10), view=SensorView(range_m=sensor.max_range_m, in_view=sensor.in_view, dense=sensor.kind in ('kinect', 'tof')))
             if not rates:
                 print(f"{d.name:32s} {name:10s} {dec.decision.value:5s} {dec.reason[:120]}")
             group = (f"{re.sub(r'-s[0-9]+$', '', d.name)} {sensor.kind}",

@@ -22,6 +22,7 @@ from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.pipeline import (NOMINAL_TIMING, STREAM_DETECT, make_sensor, sensor_key,
                                 stream)
 from bumperlab.sensors.base import DepthCapture, ScanCapture
+from bumperlab.bumper.settings import BumperSettings, SensorView
 
 
 def decide(sc, name, sensor, o):
@@ -30,14 +31,7 @@ def decide(sc, name, sensor, o):
     latency = latency if cfg.latency_s is None else cfg.latency_s
     stamp = getattr(cap, "timestamp_s", None)
     scan = isinstance(cap, ScanCapture)
-    return bumper_decision(
-        o["cloud"], sc.vehicle, detector_latency_s=latency, frame_rate_hz=cfg.frame_rate_hz or rate,
-        rng=stream(sc.seed, STREAM_DETECT, sensor_key(name)), timestamp_s=stamp, images=cap,
-        clock=None if stamp is None else (lambda: stamp + latency),
-        min_cluster_points=2 if scan else 10, min_cluster_extent_m=0.0 if scan else 0.05,
-        min_points=0 if scan else 100, sensor_range_m=sensor.max_range_m, in_view=sensor.in_view,
-        distance=sensor.distance_m, min_range_m=sensor.min_range_m,
-        scan_plane=sensor.scan_plane, dense=isinstance(cap, DepthCapture))[0]
+    return bumper_decision(o['cloud'], sc.vehicle, detector_latency_s=latency, frame_rate_hz=cfg.frame_rate_hz or rate, rng=stream(sc.seed, STREAM_DETECT, sensor_key(name)), timestamp_s=stamp, images=cap, clock=None if stamp is None else lambda: stamp + latency, settings=BumperSettings(min_cluster_points=2 if scan else 10, min_cluster_extent_m=0.0 if scan else 0.05, min_points=0 if scan else 100), view=SensorView(range_m=sensor.max_range_m, in_view=sensor.in_view, distance=sensor.distance_m, min_range_m=sensor.min_range_m, scan_plane=sensor.scan_plane, dense=isinstance(cap, DepthCapture)))[0]
 
 
 def main(out: str, pattern: str = "*.pkl") -> None:

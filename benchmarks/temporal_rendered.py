@@ -26,6 +26,7 @@ from bumperlab import pipeline
 from bumperlab.bumper.frame import bumper_decision
 from bumperlab.bumper.temporal import TemporalFilter, TemporalSettings, temporal_decision
 from bumperlab.scenario import parse_scenario
+from bumperlab.bumper.settings import BumperSettings, SensorView
 
 RATE_HZ = 15.0
 SPEED_MPS = 1.0
@@ -62,12 +63,7 @@ def drive(env: str, settings: TemporalSettings, *, keep: str | None = None) -> d
         x, t = k * SPEED_MPS / RATE_HZ, k / RATE_HZ
         out, scenario, truth = frame(env, START_M - x, k)
         sensor = out.sensor
-        d, obstacles = bumper_decision(
-            out.cloud, scenario.vehicle, detector_latency_s=LATENCY_S + settings.processing_s,
-            frame_rate_hz=RATE_HZ, rng=pipeline.stream(SEED, pipeline.STREAM_DETECT, k),
-            images=out.capture, sensor_range_m=sensor.max_range_m, in_view=sensor.in_view,
-            distance=sensor.distance_m, min_range_m=sensor.min_range_m,
-            detection_frames=settings.confirm_frames)
+        d, obstacles = bumper_decision(out.cloud, scenario.vehicle, detector_latency_s=LATENCY_S + settings.processing_s, frame_rate_hz=RATE_HZ, rng=pipeline.stream(SEED, pipeline.STREAM_DETECT, k), images=out.capture, settings=BumperSettings(detection_frames=settings.confirm_frames), view=SensorView(range_m=sensor.max_range_m, in_view=sensor.in_view, distance=sensor.distance_m, min_range_m=sensor.min_range_m))
         td = temporal_decision(d, obstacles, None, f, (x, 0.0, 0.0), t,
                                range_m=sensor.max_range_m, in_view=sensor.in_view)
         frames.append((d, obstacles, (x, 0.0, 0.0), t, truth))

@@ -159,9 +159,8 @@ NOMINAL_TIMING = {"trinocular": (30.0, 0.05), "stereo": (30.0, 0.05), "kinect": 
 
 def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generator) -> None:
     """Turn a capture into points and obstacle points, and decide; in place."""
-    from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M
-    from bumperlab.bumper.monitor import MIN_3D_POINTS
     from bumperlab.bumper.frame import bumper_decision
+    from bumperlab.bumper.settings import BumperSettings, SensorView
 
     cfg = out.sensor.config
     cap = out.capture
@@ -191,14 +190,8 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
         # the simulated clock: the decision lands the nominal latency after the
         # capture on any machine (the measured times go to timing_ms)
         clock=None if stamp is None else (lambda: stamp + latency),
-        # a planar lidar sees a 70 mm leg at 4 m with 2–3 beams, 3.5 cm apart,
-        # and may see nothing at all in an open hall
-        min_cluster_points=2 if isinstance(cap, ScanCapture) else 10,
-        min_cluster_extent_m=0.0 if isinstance(cap, ScanCapture) else MIN_CLUSTER_EXTENT_M,
-        min_points=0 if isinstance(cap, ScanCapture) else MIN_3D_POINTS,
-        sensor_range_m=out.sensor.max_range_m, in_view=out.sensor.in_view,
-        distance=out.sensor.distance_m, min_range_m=out.sensor.min_range_m,
-        scan_plane=out.sensor.scan_plane, dense=isinstance(cap, DepthCapture))
+        settings=BumperSettings.for_planar(isinstance(cap, ScanCapture)),
+        view=SensorView.of(out.sensor, dense=isinstance(cap, DepthCapture)))
     out.timing_ms["detect"] = (time.perf_counter() - t0) * 1e3
 
 

@@ -94,9 +94,8 @@ def decide_points(points_vehicle: np.ndarray, T: np.ndarray, sensor, vehicle, *,
     -------
     BumperDecision
     """
-    from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M
     from bumperlab.bumper.frame import bumper_decision
-    from bumperlab.bumper.monitor import MIN_3D_POINTS
+    from bumperlab.bumper.settings import BumperSettings, SensorView
 
     rate, latency = sensor.timing
     planar = sensor.kind == "laserscan"
@@ -104,11 +103,9 @@ def decide_points(points_vehicle: np.ndarray, T: np.ndarray, sensor, vehicle, *,
         PointCloud(points_vehicle, T[:3, 3]), vehicle, detector_latency_s=latency,
         frame_rate_hz=rate, rng=np.random.default_rng(FLOOR_SEED), monitor=monitor,
         timestamp_s=timestamp_s, now_s=now_s,
-        # as for the simulated planar lidar (bumperlab.pipeline.detect_sensor)
-        min_cluster_points=2 if planar else 10,
-        min_cluster_extent_m=0.0 if planar else MIN_CLUSTER_EXTENT_M,
-        min_points=0 if planar else MIN_3D_POINTS, sensor_range_m=sensor.max_range_m,
-        scan_plane=_scan_plane(T) if planar else None)
+        settings=BumperSettings.for_planar(planar),
+        view=SensorView(range_m=sensor.max_range_m,
+                        scan_plane=_scan_plane(T) if planar else None))
     return decision
 
 

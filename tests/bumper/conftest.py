@@ -78,13 +78,28 @@ def timing():
 
 @pytest.fixture
 def run(vehicle):
-    """``run(cloud, seed=0, **options)``: the bumper pipeline with the test AGV."""
+    """``run(cloud, seed=0, **options)``: the bumper pipeline with the test AGV.
+
+    ``options`` are :func:`bumper_decision`'s keywords, or fields of its
+    ``settings`` (:class:`BumperSettings`) and ``view`` (:class:`SensorView`).
+    """
+    from dataclasses import fields
+
     from bumperlab.bumper import bumper_decision
+    from bumperlab.bumper.settings import BumperSettings, SensorView
+
+    names = {cls: {f.name for f in fields(cls)} for cls in (BumperSettings, SensorView)}
 
     def _run(pc, seed=0, **options):
+        if "sensor_range_m" in options:
+            options["range_m"] = options.pop("sensor_range_m")
+        parts = {cls: {k: options.pop(k) for k in list(options) if k in names[cls]}
+                 for cls in names}
         return bumper_decision(pc, options.pop("vehicle_cfg", vehicle),
                                detector_latency_s=LATENCY_S, frame_rate_hz=FRAME_RATE_HZ,
-                               rng=np.random.default_rng(seed), **options)
+                               rng=np.random.default_rng(seed),
+                               settings=BumperSettings(**parts[BumperSettings]),
+                               view=SensorView(**parts[SensorView]), **options)
     return _run
 
 

@@ -11,6 +11,7 @@ from bumperlab.bumper.floor_gap import floor_crossings, floor_gap
 from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
 from bumperlab.scenario import Vehicle
+from bumperlab.bumper.settings import BumperSettings, SensorView
 
 #: A camera 0.9 m above the floor at the front, as the trinocular rig's Left camera.
 ORIGIN = np.array([0.0, 0.0, 0.9])
@@ -161,13 +162,14 @@ def _in_view(points):
     return (p[:, 0] >= 2.2) & (np.abs(p[:, 1]) <= 0.5 * p[:, 0])
 
 
-def _depth_decide(points, **kw):
+def _depth_decide(points, dense=True, min_points=100):
     from bumperlab.bumper import bumper_decision
 
-    return bumper_decision(PointCloud(np.asarray(points, float).reshape(-1, 3), ORIGIN),
-                           Vehicle(), detector_latency_s=0.033, frame_rate_hz=30.0,
-                           rng=np.random.default_rng(0), sensor_range_m=4.0, in_view=_in_view,
-                           **kw)[0]
+    cloud = PointCloud(np.asarray(points, float).reshape(-1, 3), ORIGIN)
+    return bumper_decision(cloud, Vehicle(), detector_latency_s=0.033, frame_rate_hz=30.0,
+                           rng=np.random.default_rng(0),
+                           settings=BumperSettings(min_points=min_points),
+                           view=SensorView(range_m=4.0, in_view=_in_view, dense=dense))[0]
 
 
 def _rows(x, y=(-1.0, 1.0), n_y=60):

@@ -15,6 +15,7 @@ from bumperlab.bumper.temporal import (TemporalFilter, TemporalSettings, free_sp
 from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
 from bumperlab.scenario import Vehicle
+from bumperlab.bumper.settings import BumperSettings, SensorView
 
 RATE_HZ = 15.0
 DT = 1.0 / RATE_HZ
@@ -156,11 +157,11 @@ def test_misses_clear_a_cell_the_sensor_sees_free():
     assert c2.n_held > 100
 
 
-def frame_pair(cloud, **options):
-    d, obstacles = bumper_decision(cloud, AGV, detector_latency_s=LATENCY_S + SETTINGS.processing_s,
-                                   frame_rate_hz=RATE_HZ, rng=np.random.default_rng(0),
-                                   detection_frames=N, **options)
-    return d, obstacles
+def frame_pair(cloud, range_m=None, **options):
+    return bumper_decision(cloud, AGV, detector_latency_s=LATENCY_S + SETTINGS.processing_s,
+                           frame_rate_hz=RATE_HZ, rng=np.random.default_rng(0),
+                           settings=BumperSettings(detection_frames=N),
+                           view=SensorView(range_m=range_m), **options)
 
 
 def test_the_frame_volume_has_the_temporal_stopping_distance():
@@ -209,7 +210,7 @@ def test_other_rules_of_the_frame_pass_at_once():
     SLOW in the frame; the temporal decision keeps the SLOW from the first
     frame, with or without a phantom's STOP."""
     single, temporal = drive_decisions(
-        lambda rng, k, x: np.vstack([floor(rng), bar(rng, 1.2, y=0.1)]), 8, sensor_range_m=1.5)
+        lambda rng, k, x: np.vstack([floor(rng), bar(rng, 1.2, y=0.1)]), 8, range_m=1.5)
     assert single == [Decision.STOP] * 8
     assert temporal == [Decision.SLOW] * 8
 

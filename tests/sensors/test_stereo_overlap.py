@@ -10,6 +10,7 @@ from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
 from bumperlab.scenario import StereoConfig, TrinocularConfig, Vehicle
 from bumperlab.sensors import make_sensor
+from bumperlab.bumper.settings import BumperSettings, SensorView
 
 
 def _partner_sees(cam, name, points):
@@ -63,8 +64,5 @@ def test_a_stereo_pair_yawed_so_that_only_left_sees_the_paths_edge_stops():
     rng = np.random.default_rng(0)
     floor = np.column_stack([rng.uniform(2, 12, 5000), rng.uniform(-3, 3, 5000),
                              rng.normal(0, 0.003, 5000)])
-    decision, _ = bumper_decision(PointCloud(floor, cam.origin()), veh, detector_latency_s=0.05,
-                                  frame_rate_hz=30.0, rng=rng, in_view=cam.in_view,
-                                  distance=cam.distance_m, min_range_m=cam.min_range_m,
-                                  sensor_range_m=cam.max_range_m, prior_height_m=0.0)
+    decision, _ = bumper_decision(PointCloud(floor, cam.origin()), veh, detector_latency_s=0.05, frame_rate_hz=30.0, rng=rng, settings=BumperSettings(prior_height_m=0.0), view=SensorView(in_view=cam.in_view, distance=cam.distance_m, min_range_m=cam.min_range_m, range_m=cam.max_range_m))
     assert decision.decision.value == "stop", decision.reason

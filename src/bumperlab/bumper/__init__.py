@@ -14,14 +14,15 @@ from bumperlab.bumper.floor import fit_floor, height_above, level_points, remove
 from bumperlab.bumper.frame import bumper_decision
 from bumperlab.bumper.image_checks import image_faults
 from bumperlab.bumper.monitor import FaultMonitor, point_faults
+from bumperlab.bumper.settings import BumperSettings, SensorView
 from bumperlab.bumper.stopping import sensor_reaction_time, stopping_distance
 from bumperlab.bumper.temporal import (TemporalFilter, TemporalSettings, temporal_decision,
                                        temporal_stopping_distance)
 from bumperlab.bumper.volume import PATH_MARGIN_M, DetectionVolume, Zone
 
 __all__ = [
-    "BumperDecision", "Decision", "DetectionVolume", "FaultMonitor", "MIN_CLUSTER_POINTS",
-    "ObstacleRule", "PATH_MARGIN_M", "TemporalFilter", "TemporalSettings", "VOXEL_M", "Zone",
+    "BumperDecision", "BumperSettings", "Decision", "DetectionVolume", "FaultMonitor", "MIN_CLUSTER_POINTS",
+    "ObstacleRule", "PATH_MARGIN_M", "SensorView", "TemporalFilter", "TemporalSettings", "VOXEL_M", "Zone",
     "bumper_decision", "decide", "fit_floor", "fuse_decisions", "height_above",
     "image_faults", "label_clusters", "level_points", "point_faults", "remove_floor",
     "sensor_reaction_time", "stop_for_faults", "stopping_distance", "temporal_decision",

@@ -7,18 +7,18 @@ from dataclasses import replace
 
 import numpy as np
 
-from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M, MIN_CLUSTER_POINTS, VOXEL_M
 from bumperlab.bumper.coverage import measured_end_faults, reach_x_m
 from bumperlab.bumper.decision import (BumperDecision, Decision, ObstacleRule, decide,
                                        stop_for_faults)
-from bumperlab.bumper.floor import FLOOR_MARGIN_M, fit_floor, height_above, prior_plane
+from bumperlab.bumper.floor import fit_floor, height_above, prior_plane
 from bumperlab.bumper.floor_disparity import (floor_disparities, floor_faults,
                                               floor_unvouched_reason)
 from bumperlab.bumper.floor_gap import floor_gap
 from bumperlab.bumper.floor_seen import floor_seen, floor_unseen_reason
 from bumperlab.bumper.freshness import decision_age_faults
 from bumperlab.bumper.image_checks import frame_image_faults
-from bumperlab.bumper.monitor import MIN_3D_POINTS, FaultMonitor, age_faults, point_faults
+from bumperlab.bumper.monitor import FaultMonitor, age_faults, point_faults
+from bumperlab.bumper.settings import BumperSettings, SensorView
 from bumperlab.bumper.stopping import from_vehicle
 from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
@@ -41,141 +41,50 @@ LYING_PIECE_TOP_M = LYING_HUMAN.height_m
 def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s: float,
                     frame_rate_hz: float, rng: np.random.Generator,
                     timestamp_s: float | None = None, now_s: float | None = None,
-                    monitor: FaultMonitor | None = None, images=None,
-                    min_cluster_points: int = MIN_CLUSTER_POINTS,
-                    min_cluster_extent_m: float = MIN_CLUSTER_EXTENT_M, voxel_m: float = VOXEL_M,
-                    floor_margin_m: float = FLOOR_MARGIN_M, prior_height_m: float = 0.0,
-                    front_x_m: float = 0.0, slow_length_m: float | None = None,
-                    min_points: int = MIN_3D_POINTS, sensor_range_m: float | None = None,
-                    in_view=None, scan_plane=None, distance=None, min_range_m: float = 0.0,
-                    clock=None, dense: bool = False,
-                    detection_frames: int = 1) -> tuple[BumperDecision, PointCloud]:
+                    clock=None, monitor: FaultMonitor | None = None, images=None,
+                    settings: BumperSettings = BumperSettings(),
+                    view: SensorView = SensorView()) -> tuple[BumperDecision, PointCloud]:
     """The virtual bumper's decision for one sensor's frame.
 
-    1. Input checks: with a ``monitor``, :meth:`FaultMonitor.check` (missing,
-       stale, frozen, implausible, images too); without one, the stateless
-       :func:`~bumperlab.bumper.monitor.point_faults`; ``min_points`` both
-       ways. Any fault: STOP.
-    2. Floor removal (:func:`~bumperlab.bumper.floor.remove_floor`).
-    3. Stopping distance S (:func:`~bumperlab.bumper.stopping.from_vehicle`)
-       and the detection volume (:class:`DetectionVolume`), tested on the
-       obstacle points' heights above the fitted floor.
-    4. Clusters and the decision (:func:`~bumperlab.bumper.decision.decide`).
-    5. Missing floor in the path (a drop-off, :func:`~bumperlab.bumper.floor_gap.floor_gap`):
-       STOP in the stop zone, else at least SLOW.
-    6. A camera rig's depth scale against the floor the mount expects
-       (:mod:`~bumperlab.bumper.floor_disparity`): off, STOP; the floor in
-       view but not confirming it, at least SLOW. A rig's CLEAR vouches for
-       the path's floor only as far as the rig sees it: not seen from the
-       view's near edge to the stop zone's end, SLOW
-       (:mod:`~bumperlab.bumper.floor_seen`).
-    7. With a ``clock``: the frame's age when the decision is made
-       (:func:`~bumperlab.bumper.freshness.decision_age_faults`).
+    In order, the first that fails decides: input checks (a ``monitor``'s, or
+    the stateless ones; ``settings.min_points``): STOP. The rig's floor
+    against the mount (:mod:`~bumperlab.bumper.floor_disparity`): STOP. The
+    stop zone not measured at its end (``view``, :mod:`~bumperlab.bumper.coverage`):
+    STOP. Floor fit, and most points below it (a mount off its
+    calibration): STOP. A drop-off in the stop zone
+    (:mod:`~bumperlab.bumper.floor_gap`): STOP. Then obstacle clusters in
+    the detection volume (:func:`~bumperlab.bumper.decision.decide`), and a
+    CLEAR only where the sensor vouches for the path: its range reaches the
+    stop zone's end, its floor confirms the depth scale and is seen to
+    there (:mod:`~bumperlab.bumper.floor_seen`), a planar scanner's plane
+    cuts the lying test piece; else SLOW. With a ``clock``, the frame's age
+    at the decision (:mod:`~bumperlab.bumper.freshness`). Why: decisions 001–004.
 
     Parameters
     ----------
     cloud : PointCloud or None
         The sensor's points, vehicle frame, metres; None = no input (STOP).
     vehicle_cfg : bumperlab.scenario.Vehicle
-    detector_latency_s : float
-        Exposure-to-decision latency of this sensor and its detector, s.
-    frame_rate_hz : float
-        The sensor's frame rate, Hz.
-    rng : numpy.random.Generator
-        For the floor RANSAC.
-    timestamp_s : float, optional
-        Capture time of the frame (required with a ``monitor``).
-    now_s : float, optional
-        Time the frame arrives for the input checks (default: ``clock()``
-        when given).
-    monitor : FaultMonitor, optional
-        This sensor's monitor (keep one per sensor across frames).
-    images : optional
-        The images the cloud came from, for the image checks (with or
-        without a monitor) and, for a camera rig's capture, the floor check.
-    min_cluster_points, min_cluster_extent_m, voxel_m
-        See :mod:`bumperlab.bumper.cluster`.
-    floor_margin_m : float
-        Floor removal margin and bottom of the volume, metres.
-    prior_height_m : float
-        Expected floor height in the vehicle frame, metres.
-    front_x_m, slow_length_m
-        See :class:`DetectionVolume`.
-    min_points : int
-        Fewer points is a fault, with or without a monitor (it replaces the
-        monitor's own): a 3D sensor sees at least the floor; default
-        :data:`~bumperlab.bumper.monitor.MIN_3D_POINTS`, 0 for a planar lidar.
-    sensor_range_m : float, optional
-        The farthest the sensor measures from its origin, metres. A sensor
-        that cannot see to the end of the stop zone (``front_x_m + S``)
-        cannot vouch for a clear path: its CLEAR becomes SLOW (the truck must
-        slow to a speed whose stopping distance fits the sensor's range); so
-        does an unknown (NaN) range.
-    in_view : callable, optional
-        ``in_view(points) -> (n,) bool``: which vehicle-frame points the
-        sensor's field of view holds
-        (:meth:`bumperlab.sensors.base.Sensor.in_view`). Unless the sensor
-        measures (in view, at least ``min_range_m`` away) the path's
-        cross-section at the end of its stop zone
-        (:func:`~bumperlab.bumper.coverage.measured_end_faults`), or if the
-        callback returns anything but such an array, the decision is STOP.
-    distance : callable, optional
-        ``distance(points) -> (n,) float``, metres, in the metric of the
-        sensor's range (:meth:`bumperlab.sensors.base.Sensor.distance_m`).
-    min_range_m : float
-        The sensor's minimum range in that metric, metres
-        (:attr:`bumperlab.sensors.base.Sensor.min_range_m`).
-    scan_plane : callable, optional
-        ``scan_plane(xy) -> (height_m, half_spot_m) or None``: for a planar
-        scanner, the height of its scan plane over vehicle-frame (x, y) and
-        half its beam spot there (:meth:`bumperlab.sensors.base.Sensor.scan_plane`);
-        None (or a callable returning None): the sensor measures a volume.
-        A planar scanner sees only what its plane cuts: its CLEAR becomes
-        SLOW unless the plane, over the whole stop zone, stays above the
-        floor margin and, with half its spot, below the top of the lying
-        test piece (:data:`LYING_PIECE_TOP_M`) (:func:`_scan_plane_reason`).
-        Its floor is the expected one (``prior_height_m``), never fitted.
-    clock : callable, optional
-        ``clock() -> float``, seconds, the clock of ``timestamp_s``: read
-        when the decision is made; a frame older then than
-        ``detector_latency_s`` (the latency S assumes) is stale: STOP.
-    dense : bool
-        The sensor measures along every ray of its image or returns nothing
-        there (a depth camera): floor in view (``in_view``) and range with no
-        return is then evidence of a drop-off (:func:`~bumperlab.bumper.floor_gap.floor_gap`).
-
-    Notes
-    -----
-    Fail-safe rules besides the input checks: with a ``monitor`` the frame's
-    age needs the clock (``now_s`` or ``clock``; without: STOP); without a monitor a
-    given ``timestamp_s`` and ``now_s`` are still judged
-    (:func:`~bumperlab.bumper.monitor.age_faults`, the monitor's default
-    limit). The floor is the lowest surface in view: when at least
-    :data:`BELOW_FLOOR_POINTS` points, more than half of the cloud and more
-    than the floor's own points, lie more than :data:`BELOW_FLOOR_M` below the
-    fitted floor (the expected one when none was found), the floor is not
-    where the mount says (a calibration fault): STOP. Fewer points below a
-    floor are dropped as its reflections (a glossy floor mirrors the scene)
-    and mismatches (measured: 714 below and 634 on the floor of the rendered
-    open hall at 5 m, out of ~10 000 trinocular points). A planar scanner's
-    points all lie in its scan plane, which the floor fit would take for the
-    floor when the plane is low (a lidar 0.1 m up said CLEAR with the lying
-    test piece 3 m ahead): its floor is the expected one instead.
+    detector_latency_s, frame_rate_hz, rng
+        Exposure-to-decision latency (s) and frame rate (Hz), both in S; the
+        floor RANSAC's numpy Generator.
+    timestamp_s, now_s : float, optional
+        Capture and arrival time, s (a ``monitor`` needs both; ``now_s``
+        defaults to ``clock()``, read again at the decision).
+    clock, monitor, images : optional
+        The timestamps' clock; this sensor's monitor, kept across frames; the
+        frame's images (image checks; a camera rig's floor checks).
+    settings, view : BumperSettings, SensorView
 
     Returns
     -------
     decision : BumperDecision
-        Unless it is a fault's or a drop-off's STOP, with its
-        ``obstacle_rule`` (:class:`~bumperlab.bumper.decision.ObstacleRule`):
-        the verdict the frame's other rules give without obstacle points,
-        and the obstacle points' heights above the fitted floor (for
-        :func:`~bumperlab.bumper.temporal.temporal_decision`).
+        With its ``obstacle_rule`` (for :mod:`~bumperlab.bumper.temporal`)
+        unless it is a fault's or a drop-off's STOP.
     obstacles : PointCloud
         The points above the floor, vehicle frame (empty on a fault).
     """
     origin = cloud.origin if isinstance(cloud, PointCloud) else np.zeros(3)
-    if not np.isfinite(prior_height_m):
-        raise ValueError(f"prior_height_m must be finite, got {prior_height_m!r}")
     if now_s is None and clock is not None:
         now_s = float(clock())
     if monitor is not None:
@@ -183,11 +92,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
             "missing: no clock (now_s): the frame's age cannot be judged"]
         # without a clock the other checks still run (and update the monitor)
         faults += monitor.check(timestamp_s, timestamp_s if now_s is None else now_s,
-                                images=images, points=cloud, min_points=min_points)
+                                images=images, points=cloud, min_points=settings.min_points)
         if cloud is None:
             faults.append("missing: no point cloud")
     else:
-        faults = point_faults(cloud, min_points=min_points)
+        faults = point_faults(cloud, min_points=settings.min_points)
         faults += frame_image_faults(images)
         if timestamp_s is not None and now_s is not None:
             period = 1.0 / float(frame_rate_hz)
@@ -197,41 +106,42 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
     # a rig's depth scale against the floor the mount expects (a camera turned
     # about its pair's epipolar direction biases every depth)
-    floors = floor_disparities(images, floor_height_m=prior_height_m)
+    floors = floor_disparities(images, floor_height_m=settings.prior_height_m)
     faults = floor_faults(floors)
     if faults:
         return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
 
     stop_length = from_vehicle(vehicle_cfg, detector_latency_s=detector_latency_s,
-                               frame_rate_hz=frame_rate_hz, detection_frames=detection_frames)
+                               frame_rate_hz=frame_rate_hz,
+                               detection_frames=settings.detection_frames)
     volume = DetectionVolume.from_vehicle(vehicle_cfg, stop_length_m=stop_length,
-                                          slow_length_m=slow_length_m, front_x_m=front_x_m,
-                                          floor_margin_m=floor_margin_m)
-    reach = reach_x_m(origin, sensor_range_m)
+                                          slow_length_m=settings.slow_length_m,
+                                          front_x_m=settings.front_x_m,
+                                          floor_margin_m=settings.floor_margin_m)
+    reach = reach_x_m(origin, view.range_m)
     if math.isnan(reach):
         reach = -math.inf        # an unknown (NaN) range vouches for nothing
-    if in_view is not None:
-        faults = measured_end_faults(volume, in_view=in_view, floor_height_m=prior_height_m,
+    if view.in_view is not None:
+        faults = measured_end_faults(volume, in_view=view.in_view,
+                                     floor_height_m=settings.prior_height_m,
                                      reach_x=reach, speed_mps=vehicle_cfg.speed_mps,
-                                     frame_rate_hz=frame_rate_hz, distance=distance,
-                                     min_range_m=min_range_m)
+                                     frame_rate_hz=frame_rate_hz, distance=view.distance,
+                                     min_range_m=view.min_range_m)
         if faults:
             return stop_for_faults(faults), PointCloud(np.zeros((0, 3)), origin)
-    if floor_margin_m < 0:
-        raise ValueError(f"floor_margin_m must be >= 0, got {floor_margin_m!r}")
     corners = _stop_zone_corners(volume)
-    crossing = None if scan_plane is None else scan_plane(corners)
+    crossing = None if view.scan_plane is None else view.scan_plane(corners)
     planar = crossing is not None
     if planar:
         # a scan's points all lie in one plane: a low one is no floor
-        plane, n_floor = prior_plane(prior_height_m), 0
+        plane, n_floor = prior_plane(settings.prior_height_m), 0
     else:
-        plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=prior_height_m,
+        plane, n_floor = fit_floor(cloud.points, rng=rng, prior_height_m=settings.prior_height_m,
                                    pivot_xy=origin[:2])   # the offset is judged at its foot
     # one pass of heights above the floor for the removal, the below-floor
     # test and the levelled cloud (as remove_floor and level_points give them)
     height = height_above(cloud.points, plane)
-    above = height > floor_margin_m
+    above = height > settings.floor_margin_m
     obstacles = PointCloud(np.compress(above, cloud.points, axis=0), origin)
     # the floor is the lowest surface in view: most of the points well below
     # the fitted plane (or, with no floor found, below the expected one), and
@@ -240,21 +150,22 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     if below >= BELOW_FLOOR_POINTS and below > n_floor and below > 0.5 * len(cloud):
         return stop_for_faults([
             f"implausible: {below} point(s) more than {BELOW_FLOOR_M:.2f} m below the floor "
-            f"{'fitted' if n_floor else 'expected'} near {prior_height_m:.2f} m, "
+            f"{'fitted' if n_floor else 'expected'} near {settings.prior_height_m:.2f} m, "
             f"{n_floor} on it: is the mount calibrated?"]), PointCloud(np.zeros((0, 3)), origin)
     # missing floor in the path (a drop-off): rays through the floor plane, or
     # none back from floor a depth camera must see (a floor all below the
     # expected one is the mount's fault, above)
     gap = None if planar else floor_gap(cloud.points, height, origin, plane, volume,
-                                        in_view=in_view if dense else None,
-                                        range_m=sensor_range_m)
+                                        in_view=view.in_view if view.dense else None,
+                                        range_m=view.range_m)
     if gap is not None and gap.decision is Decision.STOP:
         return gap, obstacles
     levelled_points = obstacles.points.copy()
     levelled_points[:, 2] = np.compress(above, height)
     levelled = PointCloud(levelled_points, origin)
-    decide_options = dict(min_cluster_points=min_cluster_points,
-                          min_cluster_extent_m=min_cluster_extent_m, voxel_m=voxel_m)
+    decide_options = dict(min_cluster_points=settings.min_cluster_points,
+                          min_cluster_extent_m=settings.min_cluster_extent_m,
+                          voxel_m=settings.voxel_m)
     obstacle_decision = decide(levelled, volume, **decide_options)
     # the rules below judge a path with no obstacle point counted; they run
     # either way, so that a later stage that redoes the obstacle verdict
@@ -264,7 +175,7 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
     # the stop zone ends at front_x_m + S, measured from the sensor's origin
     if decision.decision is Decision.CLEAR and reach < volume.stop_end_x_m:
         decision = BumperDecision(Decision.SLOW, None, 0,
-                                  f"sensor range {sensor_range_m:.2f} m does not reach the end "
+                                  f"sensor range {view.range_m:.2f} m does not reach the end "
                                   f"of the stop zone (x = {volume.stop_end_x_m:.2f} m, "
                                   f"S = {volume.stop_length_m:.2f} m): it cannot vouch for a "
                                   "clear path")
@@ -279,12 +190,13 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         # SLOW, not STOP: floor the rig does not see may be a drop-off, or a
         # floor too plain or dim to match; obstacle points that hide it are
         # already a STOP or SLOW, and positive evidence of a gap is floor_gap's
-        unseen = floor_unseen_reason(floor_seen(images, volume, floor_height_m=prior_height_m),
+        seen = floor_seen(images, volume, floor_height_m=settings.prior_height_m)
+        unseen = floor_unseen_reason(seen,
                                      volume)
         if unseen:
             decision = BumperDecision(Decision.SLOW, None, 0, unseen)
     if decision.decision is Decision.CLEAR and planar:
-        reason = _scan_plane_reason(volume, crossing, prior_height_m)
+        reason = _scan_plane_reason(volume, crossing, settings.prior_height_m)
         if reason:
             # SLOW, not STOP: the fused decision is STOP if any sensor says
             # STOP, so a planar lidar beside a 3D sensor would otherwise stop

@@ -135,21 +135,17 @@ def hit_cells(points, band, footprint, pose, origin_xy, frame, cell, side, confi
     points : (K, 3) float
         Vehicle frame, z = height above the floor, metres.
     band : (3,) float
-        Points update the grid if finite, ``band[0] < z <= band[1]`` and at
-        most ``band[2]`` from the vehicle origin (horizontally), metres.
+        Points count if ``band[0] < z <= band[1]``, within ``band[2]`` of the
+        vehicle origin (horizontally), metres.
     footprint : (4,) float
-        x0, x1, y0, y1 of the box (vehicle frame, metres) whose points cast
-        the shadows of :func:`miss_cells` (the detection volume's footprint;
-        points outside it hide none of it from a sensor inside its width).
+        x0, x1, y0, y1 (vehicle frame, metres) of the box whose points cast
+        :func:`miss_cells`' shadows (the detection volume's footprint).
     pose : (3,) float
         Vehicle in the world: x, y (metres), yaw (radians).
     origin_xy : (2,) float
         Sensor origin in the vehicle frame, metres (for the bearings).
-    frame : int
-    cell : float
-        Cell side, metres.
-    side : int
-        Slots per grid side (a power of two).
+    frame, cell, side
+        Frame number; cell side, metres; slots per grid side (a power of 2).
     confirm, window : int
         N of M (:func:`_confirmed`).
     min_points : int
@@ -159,10 +155,8 @@ def hit_cells(points, band, footprint, pose, origin_xy, frame, cell, side, confi
         Bit masks (bit k = k frames ago) of the hits that count from the
         cells 1..J ahead of a hit cell along the truck's heading and beside
         it (:func:`approach_masks`); empty: none.
-    hit_lo, max_lo : float
-        Log-odds added per hit frame; its upper clamp.
-    key_x ... count_frame
-        Slot arrays (:func:`new_state`), updated in place.
+    hit_lo, max_lo, key_x ... count_frame
+        Log-odds per hit frame, its clamp; slot arrays (:func:`new_state`, in place).
     nearest : (BEARING_BINS,) float
         Set to the horizontal range of the nearest footprint point per
         bearing bin from ``origin_xy`` (inf where none), metres.
