@@ -3,7 +3,9 @@
 rig → world → sensors → stereo → bumper → groundtruth → evaluation → report;
 beside them ``geometry``, ``errors``, ``text``, ``yaml12``, ``registry`` and ``scenario``
 (what every stage may read), ``io`` (files; the report reads through it), and
-on top ``campaign``, ``pipeline`` and ``cli``, which no stage imports.
+on top ``pipeline`` and ``drive`` (a drive uses the sensors, the bumper and the
+rig's geometry as ``pipeline`` does), then ``campaign`` and ``cli``, which no
+stage imports.
 """
 
 import ast
@@ -66,3 +68,14 @@ def test_no_sensor_or_detector_asks_which_item_a_ray_hit(stage):
             for i, line in enumerate(p.read_text().splitlines(), 1)
             if "cast_owner" in line or "_tri_owner" in line or ".owners" in line]
     assert not hits, hits
+
+
+def test_drive_sits_beside_the_pipeline_below_campaign_and_cli():
+    # a drive is one scenario over time: campaigns run drives, never the reverse
+    wrong = [f"{p.relative_to(SRC)}:{line} imports bumperlab.{mod}"
+             for p in sorted((SRC / "drive").rglob("*.py")) for line, mod in _imports(p)
+             if mod in {"campaign", "cli"}]
+    assert not wrong, wrong
+    users = [p.relative_to(SRC) for stage in STAGES for p in sorted((SRC / stage).rglob("*.py"))
+             if "drive" in {mod for _, mod in _imports(p)}]
+    assert not users, users

@@ -116,6 +116,27 @@ def run(scenario: Path = ScenarioArg, out: Path = OutOpt):
                f"; results in {printable(str(out))}/results.json", err=True)
 
 
+@app.command()
+def drive(scenario: Path = ScenarioArg, out: Path = OutOpt):
+    """Drive the truck through the scenario (its motion block); writes drive.json
+    and drive.html.\f
+
+    ``scenario`` and ``out`` as :data:`ScenarioArg` and :data:`OutOpt`.
+    Prints the result and the CPU time per frame (stderr).
+    """
+    from bumperlab.drive import run_drive
+
+    run = _write(run_drive, scenario, out)
+    r, n = run.document["result"], max(1, run.document["result"]["frames"])
+    cpu = run.cpu_s["render"] + run.cpu_s["bumper"]
+    stop = "no stop" if r["stop_x_m"] is None else f"stopped at x = {r['stop_x_m']:.2f} m"
+    clearance = "" if r["clearance_m"] is None else f", clearance {r['clearance_m']:.2f} m"
+    typer.echo(f"{printable(str(scenario))}: {r['frames']} frames, {stop}{clearance}, "
+               f"contact {'YES' if r['contact'] else 'no'}; CPU {1e3 * run.cpu_s['render'] / n:.0f}"
+               f" ms render + {1e3 * run.cpu_s['bumper'] / n:.0f} ms bumper a frame "
+               f"({n / max(cpu, 1e-9):.2f} frames/s); {printable(str(out))}/drive.json", err=True)
+
+
 def _print_results(results: dict) -> None:
     """Per sensor: points, decision and TPR/FPR per item (from results.json).
 

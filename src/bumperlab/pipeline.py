@@ -157,8 +157,23 @@ NOMINAL_TIMING = {"trinocular": (30.0, 0.05), "stereo": (30.0, 0.05), "kinect": 
                   "tof": (25.0, 0.05), "lidar2d": (37.5, 0.027)}
 
 
-def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generator) -> None:
-    """Turn a capture into points and obstacle points, and decide; in place."""
+def sensor_timing(sensor: Sensor) -> tuple[float, float]:
+    """A sensor's nominal (frame rate, Hz; latency, s): its scenario keys, else
+    :data:`NOMINAL_TIMING` of its kind."""
+    cfg = sensor.config
+    rate, latency = NOMINAL_TIMING[sensor.kind]
+    return (cfg.frame_rate_hz or rate), (latency if cfg.latency_s is None else cfg.latency_s)
+
+
+def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generator, *,
+                  monitor=None, frame_rate_hz: float | None = None) -> None:
+    """Turn a capture into points and obstacle points, and decide; in place.
+
+    ``monitor`` (a :class:`~bumperlab.bumper.monitor.FaultMonitor` kept
+    across frames) and ``frame_rate_hz`` (the rate frames really arrive at,
+    a drive's) are for a sequence of frames; by default one still frame at
+    the sensor's nominal rate (:func:`sensor_timing`).
+    """
     from bumperlab.bumper.cluster import MIN_CLUSTER_EXTENT_M
     from bumperlab.bumper.monitor import MIN_3D_POINTS
     from bumperlab.bumper.frame import bumper_decision
@@ -182,12 +197,12 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
         out.cloud = scan_points(cap)
     else:  # pragma: no cover - every sensor returns one of the above
         raise TypeError(f"unknown capture type {type(cap).__name__}")
-    rate, latency = NOMINAL_TIMING[out.sensor.kind]
-    latency = latency if cfg.latency_s is None else cfg.latency_s
+    rate, latency = sensor_timing(out.sensor)
     stamp = getattr(cap, "timestamp_s", None)
     out.decision, out.obstacles = bumper_decision(
         out.cloud, scenario.vehicle, detector_latency_s=latency,
-        frame_rate_hz=cfg.frame_rate_hz or rate, rng=rng, timestamp_s=stamp, images=cap,
+        frame_rate_hz=frame_rate_hz or rate, rng=rng, timestamp_s=stamp, images=cap,
+        monitor=monitor,
         # the simulated clock: the decision lands the nominal latency after the
         # capture on any machine (the measured times go to timing_ms)
         clock=None if stamp is None else (lambda: stamp + latency),

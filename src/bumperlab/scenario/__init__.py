@@ -31,6 +31,8 @@ from bumperlab.scenario.loader import (MAX_SCENARIO_BYTES, load_scenario, parse_
                                        resolved_dict)
 from bumperlab.scenario.models import (MAX_VEHICLE_STOPPING_M, RESERVED_NAMES, Environment,
                                        Evaluation, RigPlacement, Scenario, Vehicle)
+from bumperlab.scenario.motion import (MAX_DRIVE_FRAMES, MAX_DURATION_S, Motion, Odometry,
+                                       motion_faults)
 from bumperlab.scenario.sensors import (MAX_MISCALIBRATION_DEG, SENSOR_KINDS, KinectConfig,
                                         Lidar2dConfig, Miscalibration, SensorConfig,
                                         StereoConfig, TofConfig, TrinocularConfig)
@@ -41,4 +43,5 @@ __all__ = ["DROP_OFF_MAX_M", "FLOOR_MARGIN_M", "FLOOR_TEXTURES", "MAX_MOUNT_OFFS
            "MAX_VEHICLE_STOPPING_M", "RESERVED_NAMES", "Environment", "Evaluation",
            "RigPlacement", "Scenario", "Vehicle", "MAX_MISCALIBRATION_DEG", "SENSOR_KINDS",
            "KinectConfig", "Lidar2dConfig", "Miscalibration", "SensorConfig", "StereoConfig",
-           "TofConfig", "TrinocularConfig"]
+           "TofConfig", "TrinocularConfig", "MAX_DRIVE_FRAMES", "MAX_DURATION_S", "Motion",
+           "Odometry", "motion_faults"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -52,6 +53,10 @@ def _describe(err: dict) -> str:
     return f"{msg}{got_s}"
 
 
+#: A message that starts with the dotted key it is about.
+_KEY_FIRST = re.compile(r"^[a-z_]+(\.[a-z_]+)*: ")
+
+
 def parse_scenario(data, source: str = "<scenario>") -> Scenario:
     """Validate a parsed YAML document.
 
@@ -86,7 +91,9 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         parts = []
         for e in exc.errors():
             loc = _loc(e["loc"]) + (".kind" if e["type"] == "union_tag_invalid" else "")
-            parts.append(f"{loc}: {_describe(e)}")
+            text = _describe(e)
+            # a rule across blocks names its own key (motion.speed_mps: ...)
+            parts.append(text if not e["loc"] and _KEY_FIRST.match(text) else f"{loc}: {text}")
         raise ScenarioError(f"{source}: " + "; ".join(parts)) from None
 
 

@@ -7,6 +7,7 @@ from typing import Annotated, Literal
 from pydantic import Field, field_validator, model_validator
 
 from bumperlab.scenario.fields import DROP_OFF_MAX_M, FLOOR_MARGIN_M, _Strict, _upto
+from bumperlab.scenario.motion import Motion, motion_faults
 from bumperlab.scenario.sensors import SensorConfig
 
 class Environment(_Strict):
@@ -65,7 +66,7 @@ class RigPlacement(_Strict):
 #: Names an output folder already uses for its own files.
 RESERVED_NAMES = {"results.json", "summary.json", "report.html", "calibration.yaml",
                   "ground_truth.json", "ground_truth.ply", "scenario.resolved.yaml", "scenes",
-                  "preview"}
+                  "preview", "drive.json", "drive.html"}
 
 
 class Evaluation(_Strict):
@@ -163,6 +164,16 @@ class Scenario(_Strict):
     ground_truth: Literal["lidar", "exact"] = "lidar"
     evaluation: Evaluation = Evaluation()
     vehicle: Vehicle = Vehicle()
+    motion: Motion | None = None
+
+    @model_validator(mode="after")
+    def _drive_runs(self):
+        # what the drive derives from motion and vehicle together; each text
+        # starts with its key (the loader prints it in place of "(top level)")
+        faults = [] if self.motion is None else motion_faults(self.motion, self.vehicle)
+        if faults:
+            raise ValueError("; ".join(faults))
+        return self
 
     @field_validator("sensors")
     @classmethod

@@ -161,8 +161,13 @@ class Sensor(ABC):
         return (p - T[:3, 3]) @ T[:3, 2]
 
     @abstractmethod
-    def capture(self, scene, rng: np.random.Generator):
-        """Measure the scene once; returns the sensor's capture type."""
+    def capture(self, scene, rng: np.random.Generator, *, T_world_vehicle=None):
+        """Measure the scene once; returns the sensor's capture type.
+
+        ``T_world_vehicle`` (4, 4), optional: where the vehicle stands in the
+        scene (a drive); None: world frame = vehicle frame. The capture's
+        poses stay in the vehicle frame either way (:func:`in_world`).
+        """
 
     @abstractmethod
     def calibration(self) -> dict:
@@ -240,8 +245,9 @@ class DepthCamera(Sensor):
         """The depth image's pinhole model."""
 
     @abstractmethod
-    def measure(self, scene, rng: np.random.Generator):
-        """One frame with the sensor's intermediate images."""
+    def measure(self, scene, rng: np.random.Generator, *, T_world_vehicle=None):
+        """One frame with the sensor's intermediate images (``T_world_vehicle``
+        as in :meth:`Sensor.capture`)."""
 
     @property
     def T_vehicle_sensor(self) -> np.ndarray:
@@ -254,12 +260,40 @@ class DepthCamera(Sensor):
         per cell."""
         return self.camera.pixel_pitch
 
-    def capture(self, scene, rng: np.random.Generator) -> DepthCapture:
-        """One depth frame (float32 metres, nan = none) with its intensity image."""
-        frame = self.measure(scene, rng)
+    def capture(self, scene, rng: np.random.Generator, *,
+                T_world_vehicle=None) -> DepthCapture:
+        """One depth frame (float32 metres, nan = none) with its intensity image
+        (``T_world_vehicle`` as in :meth:`Sensor.capture`)."""
+        frame = self.measure(scene, rng, T_world_vehicle=T_world_vehicle)
         return DepthCapture(depth=frame.depth, intensity=getattr(frame, self.intensity_name),
                             intensity_name=self.intensity_name, camera=self.camera,
                             T_vehicle_sensor=self.T_vehicle_sensor)
+
+
+def in_world(T_world_vehicle, T_vehicle_frame: np.ndarray) -> np.ndarray:
+    """A sensor frame's pose in the scene when the vehicle stands at ``T_world_vehicle``.
+
+    Parameters
+    ----------
+    T_world_vehicle : (4, 4) array_like or None
+        The vehicle's pose in the world frame (metres); None: the vehicle
+        frame is the world frame (a still scene).
+    T_vehicle_frame : (4, 4) float
+        The frame's pose on the vehicle (a mount, an optical frame).
+
+    Returns
+    -------
+    T_world_frame : (4, 4) float
+        What the sensor casts its rays from. Only the rays move: the capture
+        keeps ``T_vehicle_frame``, so its points come out in the vehicle frame.
+    """
+    T = np.asarray(T_vehicle_frame, dtype=float)
+    if T_world_vehicle is None:
+        return T
+    W = np.asarray(T_world_vehicle, dtype=float)
+    if W.shape != (4, 4) or not np.isfinite(W).all():
+        raise ValueError(f"T_world_vehicle must be a finite (4, 4) transform, got {W.shape}")
+    return W @ T
 
 
 def mount_settings(config, *, default_height_m: float, default_tilt_deg: float = 0.0) -> dict:

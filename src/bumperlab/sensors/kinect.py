@@ -48,7 +48,7 @@ from typing import ClassVar
 import numpy as np
 
 from bumperlab.geometry import PinholeCamera, transform_points
-from bumperlab.sensors.base import DepthCamera
+from bumperlab.sensors.base import DepthCamera, in_world
 from bumperlab.sensors.kinect_matching import (MIN_SEGMENT_PX, SEGMENT_MAX_DIFF_PX,
                                                disparity_to_depth, filter_small_segments,
                                                match_reference)
@@ -273,7 +273,7 @@ class Kinect(DepthCamera):
     def _pattern_seed(self) -> int:
         return int(getattr(self.config, "pattern_seed", PATTERN_SEED))
 
-    def measure(self, scene, rng: np.random.Generator) -> KinectFrame:
+    def measure(self, scene, rng: np.random.Generator, *, T_world_vehicle=None) -> KinectFrame:
         """Render the IR image and match it against the reference.
 
         Parameters
@@ -281,6 +281,8 @@ class Kinect(DepthCamera):
         scene : bumperlab.world.scene.Scene
         rng : numpy.random.Generator
             Source of every noise draw of this frame.
+        T_world_vehicle : (4, 4) array_like, optional
+            Where the vehicle stands (:func:`~bumperlab.sensors.base.in_world`).
 
         Returns
         -------
@@ -288,7 +290,7 @@ class Kinect(DepthCamera):
         """
         cam = self.camera
         b = self.baseline_m
-        T = self.T_vehicle_sensor
+        T = in_world(T_world_vehicle, self.T_vehicle_sensor)
         R, t = T[:3, :3], T[:3, 3]
         h, w = cam.height, cam.width
         # 1. camera rays
@@ -297,7 +299,7 @@ class Kinect(DepthCamera):
         hit = hits.hit
         points = np.where(hit[:, None], hits.points, 0.0)
         # 2. rays from the projector to every hit point
-        proj = self.projector_position
+        proj = transform_points(T, [[b, 0.0, 0.0]])[0]   # the projector, where the rays are
         to_p = proj - points
         r_p = np.linalg.norm(to_p, axis=1)
         lit = hit & (r_p > 0)

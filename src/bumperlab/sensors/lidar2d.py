@@ -63,7 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bumperlab.geometry import PointCloud, transform_points
-from bumperlab.sensors.base import ScanCapture, Sensor, mount_pose
+from bumperlab.sensors.base import ScanCapture, Sensor, in_world, mount_pose
 from bumperlab.world.shading import albedo_at
 
 #: LMS200 defaults for the keys a scenario may leave out.
@@ -347,9 +347,10 @@ class Lidar2D(Sensor):
         return np.sqrt(s**2 + self.config.range_resolution_m**2 / 12.0)
 
     # -- measuring -------------------------------------------------------------
-    def _subrays(self, rng: np.random.Generator):
-        """Origins and unit directions of every sub-ray, vehicle frame,
-        (n_beams, k, 3) each."""
+    def _subrays(self, rng: np.random.Generator, T_world_vehicle=None):
+        """Origins and unit directions of every sub-ray, (n_beams, k, 3) each,
+        in the world frame of a vehicle at ``T_world_vehicle`` (None: the
+        vehicle frame)."""
         a = self.angles
         offsets, weights = subray_pattern(self.config.subrays)
         turn = rng.uniform(0.0, 2.0 * np.pi, size=len(a))
@@ -363,10 +364,10 @@ class Lidar2D(Sensor):
         origins = 0.5 * self.config.exit_diameter_m * lateral
         dirs = ahead + np.tan(self.divergence_rad / 2.0) * lateral
         dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
-        T = self.T_vehicle_sensor
+        T = in_world(T_world_vehicle, self.T_vehicle_sensor)
         return (origins @ T[:3, :3].T + T[:3, 3], dirs @ T[:3, :3].T, weights)
 
-    def capture(self, scene, rng: np.random.Generator) -> ScanCapture:
+    def capture(self, scene, rng: np.random.Generator, *, T_world_vehicle=None) -> ScanCapture:
         """Scan the scene once.
 
         Parameters
@@ -374,6 +375,8 @@ class Lidar2D(Sensor):
         scene : bumperlab.world.scene.Scene
         rng : numpy.random.Generator
             Source of the sub-ray pattern's turn and the range noise.
+        T_world_vehicle : (4, 4) array_like, optional
+            Where the vehicle stands (:func:`~bumperlab.sensors.base.in_world`).
 
         Returns
         -------
@@ -381,7 +384,7 @@ class Lidar2D(Sensor):
             ``ranges`` nan and ``intensities`` 0 where a beam has no return.
         """
         c = self.config
-        origins, dirs, weights = self._subrays(rng)
+        origins, dirs, weights = self._subrays(rng, T_world_vehicle)
         nb, k = origins.shape[:2]
         noise = rng.standard_normal(nb)
         hits = scene.cast(origins.reshape(-1, 3), dirs.reshape(-1, 3))

@@ -49,7 +49,7 @@ import numpy as np
 
 from bumperlab.errors import InputError
 from bumperlab.geometry import PinholeCamera
-from bumperlab.sensors.base import DepthCamera
+from bumperlab.sensors.base import DepthCamera, in_world
 from bumperlab.sensors.tof_demodulation import (FULL_WELL_E, SPEED_OF_LIGHT, demodulate,
                                                 sample_correlation, unambiguous_range)
 from bumperlab.sensors.tof_optics import lens_blur, scatter
@@ -331,7 +331,7 @@ class TofCamera(DepthCamera):
         m = DEMODULATION_CONTRAST * 2.0 / np.pi
         return FULL_WELL_E * DEMODULATION_CONTRAST / (1.0 + m)
 
-    def measure(self, scene, rng: np.random.Generator) -> TofFrame:
+    def measure(self, scene, rng: np.random.Generator, *, T_world_vehicle=None) -> TofFrame:
         """Integrate the returns, sample, demodulate.
 
         Parameters
@@ -339,13 +339,15 @@ class TofCamera(DepthCamera):
         scene : bumperlab.world.scene.Scene
         rng : numpy.random.Generator
             Source of every random draw of this frame (sub-ray jitter, noise).
+        T_world_vehicle : (4, 4) array_like, optional
+            Where the vehicle stands (:func:`~bumperlab.sensors.base.in_world`).
 
         Returns
         -------
         TofFrame
         """
         cam = self.camera
-        T = self.T_vehicle_sensor
+        T = in_world(T_world_vehicle, self.T_vehicle_sensor)
         R, t = T[:3, :3], T[:3, 3]
         h, w = cam.height, cam.width
         n = int(self.config.subrays)

@@ -46,7 +46,8 @@ from typing import ClassVar
 import numpy as np
 
 from bumperlab.geometry import PinholeCamera, make_pose, rot_x, rot_y, rot_z, sensor_mount_pose
-from bumperlab.sensors.base import CameraImage, Sensor, StereoCapture, mount_settings
+from bumperlab.sensors.base import (CameraImage, Sensor, StereoCapture, in_world,
+                                    mount_settings)
 from bumperlab.sensors.exposure import split_exposure
 from bumperlab.sensors.camera import (auto_exposure_value, cos4_vignetting, render_radiance,
                                       sensor_image)
@@ -271,8 +272,8 @@ class StereoCamera(Sensor):
         return self._camera.pixel_pitch
 
     # -- measurement ---------------------------------------------------------
-    def capture(self, scene, rng: np.random.Generator, *,
-                timings: dict | None = None) -> StereoCapture:
+    def capture(self, scene, rng: np.random.Generator, *, timings: dict | None = None,
+                T_world_vehicle=None) -> StereoCapture:
         """Render one synchronised, rectified image set.
 
         Parameters
@@ -286,6 +287,9 @@ class StereoCamera(Sensor):
             When given, milliseconds per stage are added to it: ``"rays"``,
             ``"cast"``, ``"shade"`` and ``"sensor"`` (vignetting, exposure,
             noise, encoding).
+        T_world_vehicle : (4, 4) array_like, optional
+            Where the vehicle stands in the scene (see
+            :func:`~bumperlab.sensors.base.in_world`); None: at the origin.
 
         Returns
         -------
@@ -300,8 +304,9 @@ class StereoCamera(Sensor):
         """
         cfg = self.config
         # rendered from the true poses; the capture carries the calibrated ones
-        radiance = {name: render_radiance(scene, self._camera, T, rays_per_pixel=cfg.rays_per_pixel,
-                                          rng=rng, timings=timings)
+        radiance = {name: render_radiance(scene, self._camera, in_world(T_world_vehicle, T),
+                                          rays_per_pixel=cfg.rays_per_pixel, rng=rng,
+                                          timings=timings)
                     for name, T in self._true_poses.items()}
         t0 = perf_counter()
         vig = cos4_vignetting(self._camera) if cfg.vignetting else None
