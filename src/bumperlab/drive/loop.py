@@ -54,7 +54,10 @@ class DriveRun:
 
     document: dict
     player: list = field(default_factory=list)
+    #: CPU seconds (time.process_time, all threads) spent rendering and in
+    #: the bumper over the drive, and per frame (render + bumper)
     cpu_s: dict = field(default_factory=lambda: {"render": 0.0, "bumper": 0.0})
+    frame_cpu_s: list = field(default_factory=list)
 
 
 def placed(scenario: Scenario) -> Scenario:
@@ -206,8 +209,10 @@ def drive_frame(ds: DriveSetup, run: DriveRun, k: int, truck: TruckState,
     sc = ds.sim.scenario
     motion, dt = sc.motion, 1.0 / sc.motion.frame_rate_hz
     t = k * dt
+    spent = sum(run.cpu_s.values())
     outputs = sense(ds.sim, ds.sensors, k, t, OdometryPose(truck.x_m, 0.0, 0.0).matrix(),
                     run.cpu_s)
+    run.frame_cpu_s.append(sum(run.cpu_s.values()) - spent)
     decided = filter_sensors(outputs, ds.sensors, t, pose)
     fused = fuse_decisions(decided)
     raw = fuse_decisions({name: out.decision for name, out in outputs.items()})

@@ -147,6 +147,8 @@ def resolved_dict(scenario: Scenario) -> dict:
         where the file gave none, as the output folders are named).
     """
     d = scenario.model_dump(mode="json", by_alias=True)
+    if d.get("motion") is None:
+        d.pop("motion", None)         # a still scenario reads as it did before drives
     for i, sensor in enumerate(d["sensors"]):
         sensor["name"] = scenario.sensor_name(i)
     return d
