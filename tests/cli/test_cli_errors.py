@@ -40,7 +40,8 @@ def test_validate_prints_resolved(tmp_path):
 
 
 def test_help_for_every_command():
-    for cmd in ["render", "detect", "run", "demo", "stereo-eval", "bench", "rigs", "validate"]:
+    for cmd in ["render", "detect", "run", "drive", "demo", "stereo-eval", "bench", "rigs",
+                "validate"]:
         r = _bumperlab(cmd, "--help")
         assert r.returncode == 0 and "Usage" in r.stdout, cmd
 
