@@ -118,3 +118,10 @@ def test_a_drive_needs_a_motion_block(tmp_path):
     r = _bumperlab("drive", p, "--out", tmp_path / "out")
     assert r.returncode == 2 and "a drive needs a 'motion' block" in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_the_player_runs_in_a_browser_and_shows_the_first_frame(toward_rig, dump_dom):
+    dom = dump_dom(toward_rig / "out" / "drive.html")
+    assert "frame 0 · t = 0 s · x = 0 m" in dom
+    assert ">SLOW</b>" in dom                   # the first frame's fused decision
+    assert "js-plotly-plot" in dom              # the speed and distance curves drew

@@ -48,3 +48,10 @@ def test_without_a_motion_block_nothing_changes():
     resolved = resolved_dict(moving)["motion"]
     assert resolved["slow_speed_mps"] == 0.5 and resolved["auto_restart"] is False
     assert Motion.model_validate(resolved) == moving.motion
+
+
+def test_the_rig_stands_its_distance_ahead_of_the_start():
+    text = SHORT.replace("frame_rate_hz: 5}", "frame_rate_hz: 5, start_m: -2.5}")
+    scenario = parse_scenario(yaml.safe_load(text), "s.yaml")
+    assert loop.placed(scenario).rig.distance_m == 5.5
+    assert loop.placed(parse_scenario(yaml.safe_load(SHORT), "s.yaml")).rig.distance_m == 8.0
