@@ -17,7 +17,7 @@ def _motion(speed=RATED, slow=1.39, auto_restart=False):
     return SimpleNamespace(speed_mps=speed, slow_speed_mps=slow, auto_restart=auto_restart)
 
 
-def _drive(state, motion, decisions, *, dt=1 / 15, reaction=0.1, latency=0.05, until=None):
+def _drive(state, motion, decisions, *, dt=1 / 15, reaction=0.1, latency=0.05):
     """Feed one decision per frame; returns the states after each frame."""
     t, states = 0.0, []
     for d in decisions:
