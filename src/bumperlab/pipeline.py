@@ -166,13 +166,15 @@ def sensor_timing(sensor: Sensor) -> tuple[float, float]:
 
 
 def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generator, *,
-                  monitor=None, frame_rate_hz: float | None = None) -> None:
+                  monitor=None, frame_rate_hz: float | None = None, temporal=None) -> None:
     """Turn a capture into points and obstacle points, and decide; in place.
 
     ``monitor`` (a :class:`~bumperlab.bumper.monitor.FaultMonitor` kept
-    across frames) and ``frame_rate_hz`` (the rate frames really arrive at,
-    a drive's) are for a sequence of frames; by default one still frame at
-    the sensor's nominal rate (:func:`sensor_timing`).
+    across frames), ``frame_rate_hz`` (the rate frames really arrive at, a
+    drive's) and ``temporal`` (the :class:`~bumperlab.bumper.temporal.TemporalSettings`
+    of a filter over the frames: its confirmation frames and processing time
+    enter S) are for a sequence of frames; by default one still frame at the
+    sensor's nominal rate (:func:`sensor_timing`).
     """
     from bumperlab.bumper.frame import bumper_decision
     from bumperlab.bumper.settings import BumperSettings, SensorView
@@ -197,6 +199,8 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
     else:  # pragma: no cover - every sensor returns one of the above
         raise TypeError(f"unknown capture type {type(cap).__name__}")
     rate, latency = sensor_timing(out.sensor)
+    frames = 1 if temporal is None else temporal.confirm_frames
+    latency += 0.0 if temporal is None else temporal.processing_s
     stamp = getattr(cap, "timestamp_s", None)
     out.decision, out.obstacles = bumper_decision(
         out.cloud, scenario.vehicle, detector_latency_s=latency,
@@ -205,7 +209,7 @@ def detect_sensor(out: SensorOutput, scenario: Scenario, rng: np.random.Generato
         # the simulated clock: the decision lands the nominal latency after the
         # capture on any machine (the measured times go to timing_ms)
         clock=None if stamp is None else (lambda: stamp + latency),
-        settings=BumperSettings.for_planar(isinstance(cap, ScanCapture)),
+        settings=BumperSettings.for_planar(isinstance(cap, ScanCapture), detection_frames=frames),
         view=SensorView.of(out.sensor, dense=isinstance(cap, DepthCapture)))
     out.timing_ms["detect"] = (time.perf_counter() - t0) * 1e3
 

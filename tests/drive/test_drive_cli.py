@@ -46,8 +46,6 @@ def test_drive_json_follows_the_contract(toward_rig):
     assert (f0["t_s"], f0["x_m"], f0["speed_mps"]) == (0.0, 0.0, 1.0)
     assert f0["truth_nearest_m"] == pytest.approx(8.0, abs=0.01)
     assert set(f0["sensors"]["lidar"]) >= {"decision", "nearest_obstacle_m", "reason"}
-    # no temporal filter yet: the filtered nearest is the single frame's
-    assert all(f["nearest_obstacle_m"] == f["nearest_obstacle_raw_m"] for f in doc["frames"])
     res = doc["result"]
     assert RESULT_KEYS <= set(res) and res["frames"] == len(doc["frames"])
     assert set(res["decision_share"]) == {"stop", "slow", "clear"}
@@ -62,7 +60,7 @@ def test_a_drive_toward_the_rig_stops_short_of_it(toward_rig):
     doc = json.loads((toward_rig / "out" / "drive.json").read_text())
     res = doc["result"]
     assert res["stopped"] and not res["contact"] and res["clearance_m"] > 0
-    assert res["stop_x_m"] > 1.0                      # it drove before it stopped
+    assert res["stop_x_m"] > 0.5                      # it drove before it stopped
     stop = next(f for f in doc["frames"] if f["decision"] == "stop")
     # ... and stopped for the rig: its nearest obstacle is the rig's front
     assert stop["nearest_obstacle_m"] == pytest.approx(stop["truth_nearest_m"], abs=0.1)
@@ -70,6 +68,24 @@ def test_a_drive_toward_the_rig_stops_short_of_it(toward_rig):
     assert stop["truth_nearest_m"] <= s + 0.25
     # standstill: the clearance is the truth at the last frame minus what was driven after
     assert res["clearance_m"] == pytest.approx(doc["drive"]["truth_path_x_m"] - res["stop_x_m"])
+
+
+def test_without_the_temporal_filter_each_frame_decides_alone_and_s_is_shorter(toward_rig):
+    from bumperlab.bumper.temporal import TemporalSettings
+
+    d = toward_rig
+    (d / "alone.yaml").write_text(TOWARD_RIG.replace("frame_rate_hz: 5}",
+                                                     "frame_rate_hz: 5, temporal: false}"))
+    r = _bumperlab("drive", d / "alone.yaml", "--out", d / "alone")
+    assert r.returncode == 0, r.stderr
+    alone = json.loads((d / "alone" / "drive.json").read_text())
+    assert all(f["nearest_obstacle_m"] == f["nearest_obstacle_raw_m"] for f in alone["frames"])
+    with_filter = json.loads((d / "out" / "drive.json").read_text())
+    t = TemporalSettings.at_rate(5.0)
+    added = 1.1 * 2.78 * (t.confirm_frames / 5.0 - 1 / 5.0 + t.processing_s)   # rated speed
+    s_alone = alone["drive"]["sensors"]["lidar"]["stopping_distance_m"]
+    s_filter = with_filter["drive"]["sensors"]["lidar"]["stopping_distance_m"]
+    assert s_filter - s_alone == pytest.approx(added, abs=2e-3)
 
 
 def test_the_same_seed_gives_the_same_bytes(toward_rig):

@@ -14,7 +14,7 @@ SHORT = TOWARD_RIG.replace("duration_s: 20.0", "duration_s: 1.0")
 
 def test_a_frozen_sensor_stops_in_the_same_frame_even_if_the_filter_says_clear(monkeypatch):
     everything_clear = BumperDecision(Decision.CLEAR, None, 0, "a filter that sees nothing")
-    monkeypatch.setattr(loop, "temporal_stage", lambda frame, memory: (everything_clear, memory))
+    monkeypatch.setattr(loop, "temporal_stage", lambda frame, memory, sensor=None: (everything_clear, memory))
     first = {}
     real_capture = Lidar2D.capture
 

@@ -31,6 +31,10 @@ from bumperlab.bumper.volume import DetectionVolume
 from bumperlab.geometry import PointCloud
 
 
+#: The frame rate the default frame counts were chosen at, Hz (decision 012).
+TUNED_RATE_HZ = 15.0
+
+
 @dataclass(frozen=True)
 class TemporalSettings:
     """The temporal filter's parameters (defaults: docs/decisions/012-temporal-bumper.md).
@@ -109,6 +113,25 @@ class TemporalSettings:
         if self.grid_cells * self.cell_m <= 2.0 * self.max_range_m:
             raise ValueError(f"grid_cells * cell_m ({self.grid_cells * self.cell_m:g} m) must "
                              f"exceed 2 * max_range_m ({2 * self.max_range_m:g} m)")
+
+    @classmethod
+    def at_rate(cls, frame_rate_hz: float, **values) -> "TemporalSettings":
+        """The default N and M as times (0.4 s and 0.6 s, chosen at 15 Hz), in frames at a rate.
+
+        Phantoms are rejected by the truck's travel over the confirmation,
+        so N and M scale with the frame rate; N >= 2 (one frame confirms
+        nothing), M <= 32.
+
+        Examples
+        --------
+        >>> s = TemporalSettings.at_rate(5.0)
+        >>> s.confirm_frames, s.window_frames, TemporalSettings.at_rate(30.0).confirm_frames
+        (2, 3, 12)
+        """
+        f = float(frame_rate_hz) / TUNED_RATE_HZ
+        n = max(2, round(cls.confirm_frames * f))
+        m = min(32, max(n, round(cls.window_frames * f)))
+        return cls(**{"confirm_frames": n, "window_frames": m, **values})
 
     @property
     def hold_frames(self) -> int:

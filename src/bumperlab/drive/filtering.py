@@ -3,9 +3,11 @@
 Each frame, per sensor, the drive hands :func:`temporal_stage` what a
 filter over frames needs: the single frame's decision, its obstacle points
 (vehicle frame, floor removed: what :func:`bumperlab.bumper.frame.bumper_decision`
-returns) and the pose the odometry believes. Until ``bumper/temporal.py``
-(a world-frame evidence grid) lands, the stage passes the frame's decision
-through, so ``nearest_obstacle_m`` equals ``nearest_obstacle_raw_m``.
+returns) and the pose the odometry believes; the temporal bumper
+(:mod:`bumperlab.bumper.temporal`, a world-frame evidence grid) confirms the
+obstacle points over frames. Without it (``motion.temporal: false``) the
+frame's decision passes through, and ``nearest_obstacle_m`` equals
+``nearest_obstacle_raw_m``.
 :func:`guard_faults` keeps the rule the filter may never break: a STOP
 without obstacle evidence (a sensor fault, a drop-off, a path the sensor
 cannot measure) is never delayed, nor any other decision made milder.
@@ -42,23 +44,32 @@ class SensorFrame:
     pose: OdometryPose
 
 
-def temporal_stage(frame: SensorFrame, memory):
-    """The decision over frames; for now the single frame's (a pass-through).
+def temporal_stage(frame: SensorFrame, memory, sensor=None):
+    """The decision over frames: the temporal bumper's, or the frame's without one.
 
     Parameters
     ----------
     frame : SensorFrame
-    memory : object or None
-        The stage's state from this sensor's previous frame (None at first).
+    memory : TemporalFilter or None
+        This sensor's filter (kept across frames); None: no filter.
+    sensor : bumperlab.sensors.base.Sensor, optional
+        For the filter's free space (range and field of view).
 
     Returns
     -------
     (BumperDecision, object)
         The filtered decision (its ``nearest_obstacle_m`` is the drive's
-        ``nearest_obstacle_m``) and the state for the next frame. The
-        temporal filter replaces this function.
+        ``nearest_obstacle_m``) and the filter for the next frame.
     """
-    return frame.decision, memory
+    if memory is None:
+        return frame.decision, memory
+    from bumperlab.bumper.temporal import temporal_decision
+
+    pose = (frame.pose.x_m, frame.pose.y_m, frame.pose.yaw_rad)
+    decision = temporal_decision(frame.decision, frame.obstacles, None, memory, pose, frame.t_s,
+                                 range_m=None if sensor is None else sensor.max_range_m,
+                                 in_view=None if sensor is None else sensor.in_view)
+    return decision, memory
 
 
 def guard_faults(raw: BumperDecision, filtered: BumperDecision) -> BumperDecision:

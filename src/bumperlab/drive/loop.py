@@ -22,6 +22,7 @@ from bumperlab import pipeline
 from bumperlab.bumper.decision import BumperDecision, fuse_decisions
 from bumperlab.bumper.monitor import FaultMonitor
 from bumperlab.bumper.stopping import from_vehicle
+from bumperlab.bumper.temporal import TemporalFilter, TemporalSettings, temporal_stopping_distance
 from bumperlab.bumper.volume import PATH_MARGIN_M, DetectionVolume, Zone
 from bumperlab.drive.filtering import SensorFrame, guard_faults, temporal_stage
 from bumperlab.drive.motion import (TruckState, advance, braking_deceleration, command,
@@ -45,7 +46,8 @@ class SensorSetup:
     stopping_distance_m: float
     volume: DetectionVolume
     monitor: FaultMonitor
-    memory: object = None           # the temporal stage's state
+    temporal: TemporalSettings | None = None
+    memory: object = None           # the temporal stage's state (its filter)
 
 
 @dataclass
@@ -71,15 +73,25 @@ def placed(scenario: Scenario) -> Scenario:
 
 
 def sensor_setups(sim: pipeline.SimulatedScene, frame_rate_hz: float) -> dict:
-    """Each sensor's :class:`SensorSetup` at the drive's frame rate."""
+    """Each sensor's :class:`SensorSetup` at the drive's frame rate, with the
+    temporal filter (``motion.temporal``) and its latency in S."""
     vehicle = sim.scenario.vehicle
     setups = {}
     for name, sensor in sim.sensors.items():
         _rate, latency = pipeline.sensor_timing(sensor)
-        s = from_vehicle(vehicle, detector_latency_s=latency, frame_rate_hz=frame_rate_hz)
+        temporal = None
+        if sim.scenario.motion.temporal:
+            # a planar lidar sees a thin leg with one or two beams a cell
+            temporal = TemporalSettings.at_rate(frame_rate_hz, min_cell_points=(
+                1 if sensor.kind == "lidar2d" else 2))
+            s = temporal_stopping_distance(vehicle, temporal, detector_latency_s=latency,
+                                           frame_rate_hz=frame_rate_hz)
+        else:
+            s = from_vehicle(vehicle, detector_latency_s=latency, frame_rate_hz=frame_rate_hz)
         setups[name] = SensorSetup(
             latency, s, DetectionVolume.from_vehicle(vehicle, stop_length_m=s),
-            FaultMonitor(frame_rate_hz=frame_rate_hz, latency_s=latency))
+            FaultMonitor(frame_rate_hz=frame_rate_hz, latency_s=latency), temporal,
+            None if temporal is None else TemporalFilter(temporal))
     return setups
 
 
@@ -102,7 +114,8 @@ def sense(sim, setups: dict, k: int, t_s: float, T_world_vehicle: np.ndarray,
         out = SensorOutput(sensor, replace(cap, timestamp_s=t_s))
         c1 = time.process_time()
         pipeline.detect_sensor(out, sc, stream(sc.seed, STREAM_DETECT, sensor_key(name), k),
-                               monitor=setups[name].monitor, frame_rate_hz=rate)
+                               monitor=setups[name].monitor, frame_rate_hz=rate,
+                               temporal=setups[name].temporal)
         cpu_s["render"] += c1 - c0
         cpu_s["bumper"] += time.process_time() - c1
         outputs[name] = out
@@ -118,7 +131,7 @@ def filter_sensors(outputs: dict, setups: dict, t_s: float, pose: OdometryPose) 
     decided = {}
     for name, out in outputs.items():
         frame = SensorFrame(t_s, out.decision, out.obstacles, pose)
-        filtered, setups[name].memory = temporal_stage(frame, setups[name].memory)
+        filtered, setups[name].memory = temporal_stage(frame, setups[name].memory, out.sensor)
         decided[name] = guard_faults(out.decision, filtered)
     return decided
 

@@ -62,6 +62,10 @@ class Motion(_Strict):
     frame_rate_hz : float
         Frames per second rendered and judged, in (0, 60].
     odometry : Odometry
+    temporal : bool
+        Obstacles confirmed over frames by the temporal bumper
+        (:mod:`bumperlab.bumper.temporal`; its latency enters S); false: each
+        frame decides alone.
     auto_restart : bool
         Resume after a STOP once the path is CLEAR again. Default false: ISO
         3691-4 §4.1.14 allows no automatic restart after a protective stop.
@@ -75,6 +79,7 @@ class Motion(_Strict):
     frame_rate_hz: _upto(60) = 15.0
     odometry: Odometry = Odometry()
     auto_restart: bool = False
+    temporal: bool = True
 
     @model_validator(mode="before")
     @classmethod
