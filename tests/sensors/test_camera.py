@@ -315,3 +315,38 @@ def test_a_dim_scene_brightened_by_auto_exposure_is_noisier():
     assert c.gain == 1.0
     # capped at no gain, the dim image stays darker
     assert np.median(c.images["left"].image) < np.median(b.images["left"].image)
+
+
+def test_render_radiance_is_the_cast_and_shading_of_its_rays():
+    """The renderer finds first hits by rasterisation; per ray it is what
+    Scene.cast + shade_visible give (the slow path), to the last bit where
+    both find the same triangle (all rays here but a few at an edge)."""
+    from bumperlab.world.shading import shade_visible
+    from bumperlab.world.textures import DEFAULT_SCALE_M
+
+    floor = Box(make_pose(translation=(0.0, 0.0, -0.05)), (40.0, 40.0, 0.1))
+    floor_mat = Material("floor", 0.35, 0.35, texture="concrete",
+                         texture_scale_m=DEFAULT_SCALE_M["concrete"], mirror=0.03)
+    scene = Scene.from_objects([*_striped_wall(6.0), _cable(4.0),
+                                SceneObject(floor.to_mesh(), floor_mat)],
+                               lights=[PointLight((2.0, 0.5, 3.0), 9.0)], ambient=0.2)
+    camera = _crop(80, 60)
+    T = sensor_mount_pose(HEIGHT, tilt_deg=8.0)
+    fast = render_radiance(scene, camera, T, rays_per_pixel=4, rng=np.random.default_rng(7))
+    rays = camera_rays(camera, T[:3, :3], 4, np.random.default_rng(7))
+    hits = scene.cast(T[:3, 3], rays)
+    slow = shade_visible(scene, hits, rays, pixel_angle_rad=1.0 / (camera.fx * 2.0))
+    slow = slow.reshape(camera.height, camera.width, 4).mean(axis=2)
+    assert slow.std() > 0.05
+    assert (fast == slow).mean() > 0.99
+    np.testing.assert_allclose(fast, slow, atol=0.05)
+
+
+@pytest.mark.parametrize("samples", [1, 4, 9, 16])
+def test_pixel_means_are_numpy_means_to_the_bit(samples):
+    from bumperlab.sensors.camera import _pixel_means
+
+    rng = np.random.default_rng(samples)
+    rays = rng.random(12 * 10 * samples) * rng.choice([1e-3, 1.0, 1e3], 12 * 10 * samples)
+    np.testing.assert_array_equal(_pixel_means(rays, 12, 10),
+                                  rays.reshape(12, 10, samples).mean(axis=2))

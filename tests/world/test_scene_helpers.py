@@ -108,3 +108,10 @@ def test_processes_forked_after_the_ray_pool_exists_still_map_chunks(tmp_path):
         pytest.fail("a forked worker hung on the inherited ray pool")
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == str([[(0, 20000), (20000, 40000)]] * 2)
+
+
+def test_the_scene_module_re_exports_the_thread_helpers():
+    from bumperlab.world import scene, threads
+
+    assert (scene.map_ray_chunks, scene.ray_threads, scene.set_ray_threads) == (
+        threads.map_ray_chunks, threads.ray_threads, threads.set_ray_threads)

@@ -198,3 +198,11 @@ def test_threads_do_not_change_radiance():
     assert out[0].std() > 0.02
     np.testing.assert_array_equal(out[0], out[2])
     np.testing.assert_array_equal(out[1], out[3])
+
+
+@pytest.mark.parametrize("exponent", [0.0, 1.0, 20.0, 30.0, 80.0, 37.5, 2000.0])
+def test_power_is_x_to_the_exponent(exponent):
+    from bumperlab.world.shading import _power
+
+    for x in (0.0, 0.3, 0.97, 1.0):
+        assert _power(x, exponent) == pytest.approx(x ** exponent, rel=1e-13, abs=1e-300)

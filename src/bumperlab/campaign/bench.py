@@ -160,8 +160,10 @@ def bench_render(repeats: int = 3) -> dict:
 
     One trinocular frame set (3 x 640x480, 4 rays per pixel) of the workshop
     environment (:func:`bumperlab.world.build_scene`) with the Paper IV rig
-    at 5 m (:func:`bumperlab.rig.catalogue.build_rig`). Target: under
-    2000 ms on a 2-core machine.
+    at 5 m (:func:`bumperlab.rig.catalogue.build_rig`). Target (issue 13,
+    campaigns): at most 700 ms per frame set on one thread, as
+    :func:`run_bench` times it (``frame_cpu_ms``: a busy machine inflates
+    the wall time, not the CPU time).
 
     Parameters
     ----------

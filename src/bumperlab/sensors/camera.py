@@ -9,7 +9,8 @@ The image chain of one pixel, in order:
    a pixel darkens the pixel in proportion to the area it covers, as in a real
    camera (a 13 mm cable spans f·d/Z = 500·0.013/7 = 0.93 px at 7 m: a faint
    line, not a gap).
-2. **Radiance.** Rays are cast with :meth:`Scene.cast` and shaded with
+2. **Radiance.** The rays' first hits (:func:`bumperlab.world.raster.camera_first_hits`:
+   what :meth:`Scene.cast` finds, by rasterisation) are shaded with
    :func:`bumperlab.world.shading.shade_visible` only (linear radiance, about
    1.0 for a white wall under the nominal light).
 3. **Lens.** Natural cos⁴ vignetting: the irradiance on the sensor falls as
@@ -41,6 +42,7 @@ from time import perf_counter
 import numpy as np
 
 from bumperlab.geometry import PinholeCamera, grid_side
+from bumperlab.world.raster import camera_first_hits
 from bumperlab.world.shading import shade_visible
 
 #: Linear DN that a radiance of 1.0 (a white wall under the nominal light)
@@ -57,7 +59,8 @@ AUTO_EXPOSURE_TARGET_DN = 0.18 * FULL_SCALE_DN
 #: Range automatic exposure may choose from (a real iris and shutter have limits).
 AUTO_EXPOSURE_LIMITS = (1.0 / 64.0, 64.0)
 
-#: Rays cast and shaded per call (51 rows of 640 pixels at 4 rays per pixel).
+#: Rays cast and shaded per call at most (whole rows: 51 rows of 640 pixels
+#: at 4 rays per pixel).
 _BLOCK_RAYS = 1 << 17
 
 
@@ -146,22 +149,38 @@ def render_radiance(scene, camera: PinholeCamera, T_world_camera: np.ndarray, *,
     n = len(rays)
     radiance = np.empty(n)
     spent = {"rays": perf_counter() - t_start, "cast": 0.0, "shade": 0.0}
-    # Blocks of rays: the result does not depend on the block size, but
+    # Blocks of whole rows: the result does not depend on the block size, but
     # cache-sized arrays make casting and shading ~1.4x faster than one call.
-    for start in range(0, n, _BLOCK_RAYS):
+    per_row = camera.width * int(rays_per_pixel)
+    rows = max(1, _BLOCK_RAYS // per_row)
+    for row0 in range(0, camera.height, rows):
         t1 = perf_counter()
-        dirs = rays[start:start + _BLOCK_RAYS]
-        hits = scene.cast(np.broadcast_to(T[:3, 3], dirs.shape), dirs)
+        block = slice(row0 * per_row, min(row0 + rows, camera.height) * per_row)
+        dirs = rays[block]
+        hits = camera_first_hits(scene, camera, T, dirs, row0=row0,
+                                 samples_per_pixel=int(rays_per_pixel))
         t2 = perf_counter()
-        radiance[start:start + len(dirs)] = shade_visible(scene, hits, dirs,
-                                                          pixel_angle_rad=ray_angle)
+        radiance[block] = shade_visible(scene, hits, dirs, pixel_angle_rad=ray_angle)
         t3 = perf_counter()
         spent["cast"] += t2 - t1
         spent["shade"] += t3 - t2
     if timings is not None:
         for key, dt in spent.items():
             timings[key] = timings.get(key, 0.0) + 1e3 * dt
-    return radiance.reshape(camera.height, camera.width, -1).mean(axis=2)
+    return _pixel_means(radiance, camera.height, camera.width)
+
+
+def _pixel_means(rays: np.ndarray, height: int, width: int) -> np.ndarray:
+    """Mean of each pixel's consecutive samples, as ``mean(axis=2)`` sums them
+    (in order, up to 8 samples), in a third of its time."""
+    per = rays.reshape(height * width, -1)
+    if per.shape[1] > 8:        # numpy sums longer runs pairwise
+        return per.mean(axis=1).reshape(height, width)
+    acc = per[:, 0].copy()
+    for k in range(1, per.shape[1]):
+        acc += per[:, k]
+    acc /= per.shape[1]
+    return acc.reshape(height, width)
 
 
 @lru_cache(maxsize=16)

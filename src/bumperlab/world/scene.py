@@ -1,18 +1,16 @@
 """The simulated world: triangle meshes with materials, lights, and ray casting.
 
-Ray casting runs in Embree through trimesh's ``embreex`` wrapper (one call for
-millions of rays). Work on many rays is split into chunks over
-:func:`ray_threads` threads (:func:`map_ray_chunks`): Embree and our compiled
-kernels (``nogil``) release the GIL, and a chunk never splits again, so there
-is no nested pool and no OpenMP worker spinning between the two. trimesh
-silently falls back to a slow pure-numpy caster when embreex is missing;
-:data:`RAY_BACKEND` records which one is in use and :func:`_build_intersector`
-refuses the fallback.
+Ray casting runs in Embree, called straight from our compiled kernels
+(:mod:`bumperlab.world.embree`: the library embreex ships, no per-query
+arrays); trimesh's embreex wrapper must be importable (:data:`RAY_BACKEND`),
+and :func:`_build_intersector` refuses trimesh's slow pure-numpy fallback.
+Work on many rays is split into chunks over :func:`ray_threads` threads
+(:mod:`bumperlab.world.threads`, whose names this module re-exports).
 
-Embree works in float32 on a copy of the mesh that trimesh rescales to about
-100 units; every hit distance is recomputed in float64 against the hit
-triangle's plane, so a distance is as exact as the mesh (see
-:data:`bumperlab.rig.primitives.MESH_TOLERANCE_M`).
+Embree works in float32 on a copy of the mesh rescaled to about 100 units
+(trimesh's frame, :attr:`Scene.embree_frame`); every hit distance is
+recomputed in float64 against the hit triangle's plane, so a distance is as
+exact as the mesh (see :data:`bumperlab.rig.primitives.MESH_TOLERANCE_M`).
 
 A sensor sees a hit as a distance, a point, a normal and surface properties
 (:class:`Material`); it never learns which object it hit. Only the evaluator
@@ -22,11 +20,7 @@ may ask a scene for the owner of a hit (:meth:`Scene.cast_owner`).
 from __future__ import annotations
 
 import logging
-import os
-import threading
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numba
 import numpy as np
@@ -34,91 +28,16 @@ import trimesh
 from trimesh.ray import ray_pyembree
 
 from bumperlab.errors import BumperlabError
+from bumperlab.world import embree
+from bumperlab.world.pointers import aligned_pointer
+from bumperlab.world.threads import map_ray_chunks, ray_threads, set_ray_threads
+
+__all__ = ["RAY_BACKEND", "Material", "PointLight", "Hits", "SceneObject", "Scene",
+           "map_ray_chunks", "ray_threads", "set_ray_threads"]
 
 RAY_BACKEND = "embree" if trimesh.ray.has_embree else "missing"
 
 log = logging.getLogger(__name__)
-
-#: Below this many rays per chunk a call runs in the calling thread only.
-_MIN_RAYS_PER_THREAD = 16384
-
-_threads = [min(2, os.cpu_count() or 1)]
-_local = threading.local()
-
-
-def ray_threads() -> int:
-    """Number of threads ray work splits over.
-
-    Returns
-    -------
-    int
-        As set by :func:`set_ray_threads`; default min(2, CPU cores).
-    """
-    return _threads[0]
-
-
-def set_ray_threads(n: int) -> None:
-    """Set the number of ray threads.
-
-    Results do not depend on it: every ray is cast and shaded on its own.
-
-    Parameters
-    ----------
-    n : int
-        Threads, >= 1 (1 = the calling thread only).
-
-    Raises
-    ------
-    ValueError
-        ``n`` not a positive integer.
-    """
-    if int(n) != n or n < 1:
-        raise ValueError(f"thread count must be a positive integer, got {n!r}")
-    _threads[0] = int(n)
-
-
-@lru_cache(maxsize=8)
-def _pool(n: int) -> ThreadPoolExecutor:
-    return ThreadPoolExecutor(max_workers=n, thread_name_prefix="bumperlab-rays")
-
-
-# A forked child (the demo's and the campaign's process pools) inherits the
-# pools without their threads and would wait for them forever: it starts
-# with none and makes its own.
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_pool.cache_clear)
-
-
-def _in_chunk(fn, sl):
-    _local.busy = True
-    try:
-        return fn(sl)
-    finally:
-        _local.busy = False
-
-
-def map_ray_chunks(fn, n: int) -> list:
-    """Apply ``fn(slice)`` to contiguous chunks of ``n`` rays, in parallel.
-
-    Parameters
-    ----------
-    fn : callable
-        Takes a ``slice`` of the rays and returns that chunk's result.
-    n : int
-        Number of rays.
-
-    Returns
-    -------
-    list
-        The chunks' results in ray order (one item when the work is small,
-        single-threaded, or already inside a chunk).
-    """
-    k = max(1, min(ray_threads(), n // _MIN_RAYS_PER_THREAD))
-    if k == 1 or getattr(_local, "busy", False):
-        return [fn(slice(0, n))]
-    bounds = np.linspace(0, n, k + 1).astype(int)
-    slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
-    return list(_pool(k).map(lambda sl: _in_chunk(fn, sl), slices))
 
 
 @dataclass(frozen=True)
@@ -234,49 +153,64 @@ def _build_intersector(mesh: trimesh.Trimesh):
 
 
 @numba.njit(cache=True, nogil=True)
-def _resolve_hits(origins, directions, tri, face_normals, face_v0, tri_material):
-    """Float64 distance, point, ray-facing normal and material of each hit."""
-    n = tri.shape[0]
+def _first_hits(fn, handle, origins, directions, shift, scale, face_normals, face_v0,
+                tri_material, words):
+    """Cast each ray (Embree, float32) and resolve its hit in float64: the hit
+    triangle, distance, point, ray-facing normal and material (``words``:
+    :func:`embree.scratch`)."""
+    n = directions.shape[0]
+    tri = np.full(n, -1, np.int64)
     t = np.full(n, np.inf)
     points = np.full((n, 3), np.nan)
     normals = np.full((n, 3), np.nan)
     material = np.full(n, -1, np.int32)
-    degenerate = np.zeros(n, np.bool_)
+    fp = aligned_pointer(words, np.float32)
+    up = aligned_pointer(words, np.uint32)
     for i in range(n):
-        f = tri[i]
+        ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
+        dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
+        f, tfar = embree.intersect1(
+            fn, handle, fp, up, np.float32((ox - shift[0]) * scale),
+            np.float32((oy - shift[1]) * scale), np.float32((oz - shift[2]) * scale),
+            np.float32(dx), np.float32(dy), np.float32(dz), np.float32(1e37))
         if f < 0:
             continue
+        tri[i] = f
         nx, ny, nz = face_normals[f, 0], face_normals[f, 1], face_normals[f, 2]
-        dx, dy, dz = directions[i, 0], directions[i, 1], directions[i, 2]
-        ox, oy, oz = origins[i, 0], origins[i, 1], origins[i, 2]
         denom = nx * dx + ny * dy + nz * dz
         if abs(denom) < 1e-12:
-            degenerate[i] = True
-            continue
-        tt = (nx * (face_v0[f, 0] - ox) + ny * (face_v0[f, 1] - oy)
-              + nz * (face_v0[f, 2] - oz)) / denom
+            # a ray in the hit triangle's plane: Embree's own distance
+            tt = float(tfar) / scale
+            s = 1.0
+        else:
+            tt = (nx * (face_v0[f, 0] - ox) + ny * (face_v0[f, 1] - oy)
+                  + nz * (face_v0[f, 2] - oz)) / denom
+            s = -1.0 if denom > 0 else 1.0
         t[i] = tt
         points[i, 0] = ox + tt * dx
         points[i, 1] = oy + tt * dy
         points[i, 2] = oz + tt * dz
-        s = -1.0 if denom > 0 else 1.0
         normals[i, 0] = s * nx
         normals[i, 1] = s * ny
         normals[i, 2] = s * nz
         material[i] = tri_material[f]
-    return t, points, normals, material, degenerate
+    return tri, t, points, normals, material
 
 
 @numba.njit(cache=True, nogil=True)
-def _to_embree_frame(origins, directions, shift, scale):
+def _occluded(fn, handle, origins, directions, max_distance, shift, scale, words, mask):
+    """Occlusion of world rays up to ``max_distance`` (metres), in Embree's
+    frame, packets of 8."""
     n = directions.shape[0]
     o32 = np.empty((n, 3), np.float32)
     d32 = np.empty((n, 3), np.float32)
+    t32 = np.empty(n, np.float32)
     for i in range(n):
         for j in range(3):
             o32[i, j] = (origins[i, j] - shift[j]) * scale
             d32[i, j] = directions[i, j]
-    return o32, d32
+        t32[i] = max_distance[i] * scale
+    return embree.occluded_rays(fn, handle, o32, d32, t32, words, mask)
 
 
 @dataclass
@@ -312,7 +246,9 @@ class Scene:
     _intersector: object = field(default=None, repr=False)
     _face_normals: np.ndarray = field(default=None, repr=False)
     _face_v0: np.ndarray = field(default=None, repr=False)
-    _wrap: object = field(default=None, repr=False)
+    _embree: object = field(default=None, repr=False)
+    _shift: np.ndarray = field(default=None, repr=False)
+    _scale: float = 1.0
     #: per-scene tables the shading builds once (materials, texture atlas)
     _cache: dict = field(default_factory=dict, repr=False)
 
@@ -361,9 +297,12 @@ class Scene:
                     owners=tuple(owners))
         if len(mesh.faces):
             scene._intersector = _build_intersector(mesh)
-            # trimesh's rescaled embree scene, fetched once (the cached
-            # property re-hashes the mesh on every access)
-            scene._wrap = scene._intersector._scene
+            # trimesh's frame for Embree (its _EmbreeWrap): the same float32
+            # triangles embreex would get
+            scene._shift = np.asarray(mesh.vertices, np.float64).min(axis=0)
+            scene._scale = float(scene._intersector._scale)
+            vertices = (np.asarray(mesh.vertices, np.float64) - scene._shift) * scene._scale
+            scene._embree = embree.EmbreeScene(vertices.astype(np.float32), mesh.faces)
             scene._face_normals = np.ascontiguousarray(mesh.face_normals, np.float64)
             scene._face_v0 = np.ascontiguousarray(mesh.vertices[mesh.faces[:, 0]], np.float64)
             log.debug("scene: %d triangles, %d materials, ray backend %s",
@@ -382,35 +321,18 @@ class Scene:
     @property
     def embree_frame(self) -> tuple[np.ndarray, float]:
         """``(shift, scale)``: Embree sees the point ``(p - shift) * scale``
-        in float32 (trimesh rescales the mesh to ~100 units)."""
-        return np.asarray(self._wrap.origin, np.float64), float(self._wrap.scale)
+        in float32 (trimesh's frame: the mesh rescaled to ~100 units)."""
+        return self._shift, self._scale
 
-    def _embree_f32(self, o32, d32, *, query, dists32=None):
-        """Run one Embree query on rays already in the Embree frame (float32,
-        C-contiguous), split over the ray threads."""
-
-        def run(sl):
-            kw = {} if dists32 is None else {"dists": dists32[sl]}
-            return self._wrap.scene.run(o32[sl], d32[sl], query=query, **kw)
-
-        parts = map_ray_chunks(run, len(d32))
-        return parts[0] if len(parts) == 1 else np.concatenate(parts)
-
-    def _embree(self, origins, directions, *, query, dists=None):
-        """Run one Embree query; world-frame float64 rays, ``dists`` in metres."""
-        shift, scale = self.embree_frame
-        o32, d32 = _to_embree_frame(origins, directions, shift, scale)
-        f32 = None if dists is None else np.ascontiguousarray(
-            np.asarray(dists, np.float64) * scale, dtype=np.float32)
-        return self._embree_f32(o32, d32, query=query, dists32=f32)
-
-    def _cast_triangles(self, origins: np.ndarray, directions: np.ndarray):
-        origins, directions = self._rays(origins, directions)
+    def _first_hits(self, origins, directions):
+        """Hit triangle (-1: none) and the resolved :class:`Hits` fields."""
         n = len(directions)
-        if self._intersector is None or n == 0:
-            return origins, directions, np.full(n, -1, np.int64), np.full(n, np.inf)
-        tri = self._embree(origins, directions, query="INTERSECT").astype(np.int64)
-        return origins, directions, tri, None
+        if self._embree is None or n == 0:
+            return (np.full(n, -1, np.int64), np.full(n, np.inf), np.full((n, 3), np.nan),
+                    np.full((n, 3), np.nan), np.full(n, -1, np.int32))
+        return _first_hits(self._embree.intersect1, self._embree.handle, origins, directions,
+                           self._shift, self._scale, self._face_normals, self._face_v0,
+                           self._tri_material, embree.scratch()[0])
 
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> Hits:
         """Cast rays and return their first hits.
@@ -430,13 +352,12 @@ class Scene:
         origins, directions = self._rays(origins, directions)
 
         def run(sl):
-            return self._hits(*self._cast_triangles(origins[sl], directions[sl]))[0]
+            return self._first_hits(origins[sl], directions[sl])[1:]
 
         parts = map_ray_chunks(run, len(directions))
         if len(parts) == 1:
-            return parts[0]
-        return Hits(*(np.concatenate([getattr(p, f) for p in parts])
-                      for f in ("distance", "points", "normals", "material")))
+            return Hits(*parts[0])
+        return Hits(*(np.concatenate(fields) for fields in zip(*parts)))
 
     def cast_owner(self, origins: np.ndarray, directions: np.ndarray):
         """Cast rays and also return the owner of each hit.
@@ -454,7 +375,8 @@ class Scene:
         hits : Hits
         owner : (n,) object array of str, ``""`` where nothing was hit
         """
-        hits, tri = self._hits(*self._cast_triangles(origins, directions))
+        tri, *fields = self._first_hits(*self._rays(origins, directions))
+        hits = Hits(*fields)
         names = np.array(self.owners + ("",), dtype=object)
         return hits, names[np.where(tri >= 0, self._tri_owner[np.maximum(tri, 0)], -1)]
 
@@ -480,30 +402,16 @@ class Scene:
         """
         origins, directions = self._rays(origins, directions)
         n = len(directions)
-        if self._intersector is None or n == 0:
+        if self._embree is None or n == 0:
             return np.zeros(n, bool)
-        dists = np.broadcast_to(np.asarray(max_distance, np.float64), (n,))
-        return self._embree(origins, directions, query="OCCLUDED", dists=dists) >= 0
+        dists = np.ascontiguousarray(np.broadcast_to(np.asarray(max_distance, np.float64), (n,)))
 
-    def _hits(self, origins, directions, tri, t):
-        n = len(tri)
-        if self._face_normals is None or n == 0:
-            return Hits(distance=np.full(n, np.inf), points=np.full((n, 3), np.nan),
-                        normals=np.full((n, 3), np.nan),
-                        material=np.full(n, -1, np.int32)), tri
-        dist, points, normals, material, degenerate = _resolve_hits(
-            origins, directions, tri, self._face_normals, self._face_v0, self._tri_material)
-        if degenerate.any():
-            # Rays parallel to the hit triangle's plane: Embree's own distance.
-            idx = np.flatnonzero(degenerate)
-            tt = self._embree(origins[idx], directions[idx], query="DISTANCE").astype(float)
-            tt /= self._wrap.scale
-            dist[idx] = tt
-            points[idx] = origins[idx] + tt[:, None] * directions[idx]
-            fn = self._face_normals[tri[idx]]
-            normals[idx] = fn
-            material[idx] = self._tri_material[tri[idx]]
-        return Hits(distance=dist, points=points, normals=normals, material=material), tri
+        def run(sl):
+            return _occluded(self._embree.occluded8, self._embree.handle, origins[sl],
+                             directions[sl], dists[sl], self._shift, self._scale,
+                             *embree.scratch())
+
+        return np.concatenate(map_ray_chunks(run, n))
 
     def material_array(self, attribute: str) -> np.ndarray:
         """One attribute of every material as an array.

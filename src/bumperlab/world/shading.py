@@ -41,8 +41,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from bumperlab.world import embree
+from bumperlab.world.pointers import address, data_pointer
 from bumperlab.world.scene import Hits, Scene, map_ray_chunks
-from bumperlab.world.textures import sample_texture, texture_atlas
+from bumperlab.world.textures import texture_at, texture_atlas
 
 #: Shadow and reflection rays start this far off the surface (metres): far
 #: above Embree's float32 error (a few micrometres in our scenes), far below
@@ -67,6 +69,8 @@ _MAX_FOOTPRINT_STRETCH = 8.0
 
 # columns of the per-scene material table
 _ALBEDO, _IR, _SPEC, _SHIN, _MIRROR, _TSCALE, _TEX = range(7)
+_COLUMNS = 7
+_PACKET = 8 * embree.RAY_WORDS      # words of one packet in the scratch space
 
 
 def _tables(scene: Scene):
@@ -75,7 +79,7 @@ def _tables(scene: Scene):
     if cached is None:
         names = tuple(sorted({m.texture for m in scene.materials
                               if m.texture not in (None, "plain")}))
-        mat = np.zeros((len(scene.materials) + 1, 7))
+        mat = np.zeros((len(scene.materials) + 1, _COLUMNS))
         mat[:, _TEX] = -1
         for k, m in enumerate(scene.materials):
             mat[k, :6] = (m.albedo, m.ir_albedo, m.specular, m.shininess, m.mirror,
@@ -88,12 +92,14 @@ def _tables(scene: Scene):
 
 
 @numba.njit(cache=True, inline="always")
-def _rho(mat, data, offsets, sizes, m, col, contrast, px, py, pz, nx, ny, nz, footprint):
-    rho = mat[m, col]
-    tex = int(mat[m, _TEX])
+def _rho(mat, data, offsets, sizes, levels, m, col, contrast, px, py, pz, nx, ny, nz,
+         footprint):
+    # raw pointers (mat: _COLUMNS per material; texture_at for the rest)
+    rho = mat[m * _COLUMNS + col]
+    tex = int(mat[m * _COLUMNS + _TEX])
     if tex >= 0:
-        rho *= sample_texture(data, offsets, sizes, tex, px, py, pz, nx, ny, nz,
-                              mat[m, _TSCALE], footprint, contrast)
+        rho *= texture_at(data, offsets, sizes, levels, tex, px, py, pz, nx, ny, nz,
+                          mat[m * _COLUMNS + _TSCALE], footprint, contrast)
     return min(max(rho, 0.0), 1.0)
 
 
@@ -102,6 +108,8 @@ def _albedo_kernel(points, normals, material, mat, data, offsets, sizes, footpri
                    contrast):
     n = points.shape[0]
     out = np.zeros(n)
+    mp, dp, op, sp = (data_pointer(mat), data_pointer(data), data_pointer(offsets),
+                      data_pointer(sizes))
     for i in range(n):
         m = material[i]
         if m < 0:
@@ -109,7 +117,7 @@ def _albedo_kernel(points, normals, material, mat, data, offsets, sizes, footpri
         f = 0.0
         if footprint.shape[0] > 0:
             f = footprint[i] if footprint.shape[0] > 1 else footprint[0]
-        out[i] = _rho(mat, data, offsets, sizes, m, col, contrast, points[i, 0],
+        out[i] = _rho(mp, dp, op, sp, offsets.shape[1], m, col, contrast, points[i, 0],
                       points[i, 1], points[i, 2], normals[i, 0], normals[i, 1],
                       normals[i, 2], f)
     return out
@@ -158,106 +166,152 @@ def albedo_at(scene: Scene, hits: Hits, band: str = "visible", *,
 
 
 # -- shading kernels -----------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def _power(x, exponent):
+    """``x ** exponent``; by squaring when the exponent is a whole number
+    below 1024 (every material's shininess: a few multiplications, not a
+    ``pow`` call; the same to ~1e-15)."""
+    n = int(exponent)
+    if n != exponent or n < 0 or n >= 1024:
+        return x ** exponent
+    out = 1.0
+    while n:
+        if n & 1:
+            out *= x
+        x *= x
+        n >>= 1
+    return out
+
+
 @numba.njit(cache=True, nogil=True, fastmath=True)
 def _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
-           pixel_angle, lamp_pos, lamp_int, ambient, max_shadow, min_fraction, reflections):
-    """Per hit: Fresnel weight, the radiance of the ambient and of every lamp
-    that gets no shadow ray (``base``), and up to two shadow-tested lamps
-    (``slot_lamp``, their radiance ``slot_w``; ``count`` of them)."""
+           pixel_angle, lamp_pos, lamp_int, ambient, max_shadow, min_fraction, reflections,
+           occluded8, handle, shift, scale, offset, words, mask):
+    """Radiance of each hit without its mirror term, and its Fresnel weight.
+
+    Per hit: the ambient and every lamp (diffuse + highlight); the (up to)
+    two lamps that bring most get a shadow ray if they bring at least
+    ``min_fraction`` of the total. Hits go in groups of 8, and each lamp that
+    a hit of the group tests gets one packet (lane j: hit j) for Embree's
+    ``rtcOccluded8`` (address ``occluded8``, scene ``handle``): the rays of a
+    packet run to one lamp from neighbouring points. Scratch: ``words`` and
+    ``mask`` from :func:`embree.scratch` for ``len(lamp_pos)`` packets."""
     m = points.shape[0]
     nl = lamp_pos.shape[0]
-    base = np.empty(m)
+    out = np.empty(m)
     fres = np.zeros(m)
-    slot_lamp = np.zeros((m, 2), np.int64)
-    slot_w = np.zeros((m, 2))
-    count = np.zeros(m, np.int64)
-    for i in range(m):
-        k_m = material[i]
-        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
-        vx, vy, vz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        cos_i = min(max(-(vx * nx + vy * ny + vz * nz), 0.0), 1.0)
-        f = 0.0
-        if pixel_angle > 0.0:
-            f = distance[i] * pixel_angle * min(1.0 / max(cos_i, 1e-6), _MAX_FOOTPRINT_STRETCH)
-        r = _rho(mat, data, offsets, sizes, k_m, _ALBEDO, 1.0, px, py, pz, nx, ny, nz, f)
-        r0 = mat[k_m, _MIRROR]
-        fr = 0.0
-        if reflections and r0 > 0.0:
-            c5 = 1.0 - cos_i
-            fr = r0 + (1.0 - r0) * (c5 * c5) * (c5 * c5) * c5
-        fres[i] = fr
-        ks = mat[k_m, _SPEC]
-        shin = mat[k_m, _SHIN]
-        kd = (1.0 - fr) * r
-        total = kd * ambient
-        b1, b2 = -1, -1
-        w1, w2 = 0.0, 0.0
-        for k in range(nl):
-            dx = lamp_pos[k, 0] - px
-            dy = lamp_pos[k, 1] - py
-            dz = lamp_pos[k, 2] - pz
-            r2 = dx * dx + dy * dy + dz * dz
-            inv = 1.0 / np.sqrt(r2)
-            cos = (dx * nx + dy * ny + dz * nz) * inv
-            if cos <= 0.0 or lamp_int[k] <= 0.0:
+    slot_lamp = np.zeros((8, 2), np.int64)
+    slot_w = np.zeros((8, 2))
+    count = np.zeros(8, np.int64)
+    lamp_used = np.zeros(nl, np.bool_)
+    used = np.zeros(nl, np.int64)
+    n_used = 0
+    fp, vp = embree.packets(words, mask, nl)
+    mp, dp, op, sp = (data_pointer(mat), data_pointer(data), data_pointer(offsets),
+                      data_pointer(sizes))
+    levels = offsets.shape[1]
+    for g in range(0, m, 8):
+        gn = min(8, m - g)
+        for j in range(gn):
+            i = g + j
+            k_m = material[i]
+            nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+            vx, vy, vz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
+            px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+            cos_i = min(max(-(vx * nx + vy * ny + vz * nz), 0.0), 1.0)
+            f = 0.0
+            if pixel_angle > 0.0:
+                f = distance[i] * pixel_angle * min(1.0 / max(cos_i, 1e-6),
+                                                    _MAX_FOOTPRINT_STRETCH)
+            r = _rho(mp, dp, op, sp, levels, k_m, _ALBEDO, 1.0, px, py, pz, nx, ny, nz, f)
+            r0 = mat[k_m, _MIRROR]
+            fr = 0.0
+            if reflections and r0 > 0.0:
+                c5 = 1.0 - cos_i
+                fr = r0 + (1.0 - r0) * (c5 * c5) * (c5 * c5) * c5
+            fres[i] = fr
+            ks = mat[k_m, _SPEC]
+            shin = mat[k_m, _SHIN]
+            kd = (1.0 - fr) * r
+            total = kd * ambient
+            b1, b2 = -1, -1
+            w1, w2 = 0.0, 0.0
+            for k in range(nl):
+                dx = lamp_pos[k, 0] - px
+                dy = lamp_pos[k, 1] - py
+                dz = lamp_pos[k, 2] - pz
+                r2 = dx * dx + dy * dy + dz * dz
+                inv = 1.0 / np.sqrt(r2)
+                cos = (dx * nx + dy * ny + dz * nz) * inv
+                if cos <= 0.0 or lamp_int[k] <= 0.0:
+                    continue
+                e = lamp_int[k] * inv * inv
+                wk = kd * e * cos
+                if ks > 0.0:
+                    hx, hy, hz = dx * inv - vx, dy * inv - vy, dz * inv - vz
+                    hn2 = hx * hx + hy * hy + hz * hz
+                    if hn2 > 0.0:
+                        nh = (hx * nx + hy * ny + hz * nz) / np.sqrt(hn2)
+                        if nh > 0.0:
+                            wk += ks * _power(nh, shin) * e
+                total += wk
+                if wk > w1:
+                    b2, w2 = b1, w1
+                    b1, w1 = k, wk
+                elif wk > w2:
+                    b2, w2 = k, wk
+            c = 0
+            slot_w[j, 0] = 0.0
+            slot_w[j, 1] = 0.0
+            if max_shadow >= 1 and b1 >= 0 and w1 >= min_fraction * total:
+                slot_lamp[j, 0] = b1
+                slot_w[j, 0] = w1
+                c = 1
+                if max_shadow >= 2 and b2 >= 0 and w2 >= min_fraction * total:
+                    slot_lamp[j, 1] = b2
+                    slot_w[j, 1] = w2
+                    c = 2
+            count[j] = c
+            out[i] = total - slot_w[j, 0] - slot_w[j, 1]
+            if c == 0:
                 continue
-            e = lamp_int[k] * inv * inv
-            wk = kd * e * cos
-            if ks > 0.0:
-                hx, hy, hz = dx * inv - vx, dy * inv - vy, dz * inv - vz
-                hn2 = hx * hx + hy * hy + hz * hz
-                if hn2 > 0.0:
-                    nh = (hx * nx + hy * ny + hz * nz) / np.sqrt(hn2)
-                    if nh > 0.0:
-                        wk += ks * nh ** shin * e
-            total += wk
-            if wk > w1:
-                b2, w2 = b1, w1
-                b1, w1 = k, wk
-            elif wk > w2:
-                b2, w2 = k, wk
-        c = 0
-        if max_shadow >= 1 and b1 >= 0 and w1 >= min_fraction * total:
-            slot_lamp[i, 0] = b1
-            slot_w[i, 0] = w1
-            c = 1
-            if max_shadow >= 2 and b2 >= 0 and w2 >= min_fraction * total:
-                slot_lamp[i, 1] = b2
-                slot_w[i, 1] = w2
-                c = 2
-        count[i] = c
-        base[i] = total - slot_w[i, 0] - slot_w[i, 1]
-    return base, fres, slot_lamp, count, slot_w
-
-
-@numba.njit(cache=True, nogil=True, fastmath=True)
-def _shadow_rays(points, normals, lamp_pos, slot_lamp, count, start, total, offset, shift,
-                 scale):
-    """The shadow rays of the slots, packed and in the Embree frame."""
-    m = points.shape[0]
-    o32 = np.empty((total, 3), np.float32)
-    d32 = np.empty((total, 3), np.float32)
-    t32 = np.empty(total, np.float32)
-    for i in range(m):
-        ox = points[i, 0] + offset * normals[i, 0]
-        oy = points[i, 1] + offset * normals[i, 1]
-        oz = points[i, 2] + offset * normals[i, 2]
-        for s in range(count[i]):
-            j = start[i] + s
-            k = slot_lamp[i, s]
-            dx = lamp_pos[k, 0] - ox
-            dy = lamp_pos[k, 1] - oy
-            dz = lamp_pos[k, 2] - oz
-            r = np.sqrt(dx * dx + dy * dy + dz * dz)
-            o32[j, 0] = (ox - shift[0]) * scale
-            o32[j, 1] = (oy - shift[1]) * scale
-            o32[j, 2] = (oz - shift[2]) * scale
-            d32[j, 0] = dx / r
-            d32[j, 1] = dy / r
-            d32[j, 2] = dz / r
-            t32[j] = (r - offset) * scale
-    return o32, d32, t32
+            # shadow rays from just off the surface: lane j of each lamp's packet
+            ox = points[i, 0] + offset * normals[i, 0]
+            oy = points[i, 1] + offset * normals[i, 1]
+            oz = points[i, 2] + offset * normals[i, 2]
+            ex = np.float32((ox - shift[0]) * scale)
+            ey = np.float32((oy - shift[1]) * scale)
+            ez = np.float32((oz - shift[2]) * scale)
+            for s in range(c):
+                k = slot_lamp[j, s]
+                dx = lamp_pos[k, 0] - ox
+                dy = lamp_pos[k, 1] - oy
+                dz = lamp_pos[k, 2] - oz
+                r = np.sqrt(dx * dx + dy * dy + dz * dz)
+                inv = 1.0 / r     # (float32 directions: as dx / r)
+                embree.set_lane(fp, k * _PACKET + j, ex, ey, ez, np.float32(dx * inv),
+                                np.float32(dy * inv), np.float32(dz * inv),
+                                np.float32((r - offset) * scale))
+                vp[8 * k + j] = -1
+                if not lamp_used[k]:
+                    lamp_used[k] = True
+                    used[n_used] = k
+                    n_used += 1
+        for u in range(n_used):
+            k = used[u]
+            embree.occluded8(occluded8, handle, address(fp) + 4 * k * _PACKET,
+                             address(vp) + 32 * k)
+        for j in range(gn):
+            for s in range(count[j]):
+                if fp[slot_lamp[j, s] * _PACKET + j + 8 * embree.TFAR] >= 0:   # got through
+                    out[g + j] += slot_w[j, s]
+        for u in range(n_used):
+            k = used[u]
+            lamp_used[k] = False
+            for j in range(8):
+                vp[8 * k + j] = 0
+        n_used = 0
+    return out, fres
 
 
 @numba.njit(cache=True)
@@ -292,17 +346,6 @@ def _mirror_rays(points, normals, dirs, fres, offset):
     return idx, org, refl
 
 
-@numba.njit(cache=True, nogil=True)
-def _combine(base, slot_w, count, start, blocked):
-    m = base.shape[0]
-    out = base.copy()
-    for i in range(m):
-        for s in range(count[i]):
-            if blocked[start[i] + s] < 0:
-                out[i] += slot_w[i, s]
-    return out
-
-
 # -- shading -------------------------------------------------------------------
 def _shade(scene: Scene, points, normals, dirs, material, distance, *, pixel_angle_rad,
            shadows: bool, reflections: bool) -> np.ndarray:
@@ -313,20 +356,12 @@ def _shade(scene: Scene, points, normals, dirs, material, distance, *, pixel_ang
     mat, (data, offsets, sizes) = _tables(scene)
     lamp_pos = np.array([lp.position for lp in scene.lights], float).reshape(-1, 3)
     lamp_int = np.array([lp.intensity for lp in scene.lights], float)
-    base, fres, slot_lamp, count, slot_w = _light(
-        points, normals, dirs, material, distance, mat, data, offsets, sizes,
-        float(pixel_angle_rad or 0.0), lamp_pos, lamp_int, float(scene.ambient),
-        MAX_SHADOW_LAMPS if shadows else 0, SHADOW_MIN_FRACTION, reflections)
-    start = np.zeros(m, np.int64)
-    np.cumsum(count[:-1], out=start[1:])
-    total = int(start[-1] + count[-1])
-    blocked = np.zeros(0, np.int32)
-    if total:
-        shift, scale = scene.embree_frame
-        o32, d32, t32 = _shadow_rays(points, normals, lamp_pos, slot_lamp, count, start,
-                                     total, SURFACE_OFFSET_M, shift, scale)
-        blocked = scene._embree_f32(o32, d32, query="OCCLUDED", dists32=t32)
-    out = _combine(base, slot_w, count, start, blocked)
+    shift, scale = scene.embree_frame
+    out, fres = _light(points, normals, dirs, material, distance, mat, data, offsets, sizes,
+                       float(pixel_angle_rad or 0.0), lamp_pos, lamp_int, float(scene.ambient),
+                       MAX_SHADOW_LAMPS if shadows else 0, SHADOW_MIN_FRACTION, reflections,
+                       scene._embree.occluded8, scene._embree.handle, shift, scale,
+                       SURFACE_OFFSET_M, *embree.scratch(len(lamp_pos)))
     if reflections and fres.any():
         mirror, org, refl = _mirror_rays(points, normals, dirs, fres, SURFACE_OFFSET_M)
         h2 = scene.cast(org, refl)
@@ -386,11 +421,10 @@ def _shade_hits(scene, hits, directions, travelled, *, pixel_angle_rad, shadows,
     if len(idx) == 0:
         return out
     if len(idx) == len(hit):  # every ray hit: no packing
-        out[:] = _shade(scene, hits.points, hits.normals, np.ascontiguousarray(directions),
-                        hits.material.astype(np.int64), hits.distance + travelled,
-                        pixel_angle_rad=pixel_angle_rad, shadows=shadows,
-                        reflections=reflections)
-        return out
+        return _shade(scene, hits.points, hits.normals, np.ascontiguousarray(directions),
+                      hits.material, hits.distance + travelled if np.any(travelled)
+                      else hits.distance, pixel_angle_rad=pixel_angle_rad, shadows=shadows,
+                      reflections=reflections)
     travelled = travelled[idx] if np.ndim(travelled) else travelled
     out[idx] = _shade(scene, hits.points[idx], hits.normals[idx], directions[idx],
                       hits.material[idx].astype(np.int64), hits.distance[idx] + travelled,

@@ -42,6 +42,8 @@ from functools import lru_cache
 import numba
 import numpy as np
 
+from bumperlab.world.pointers import data_pointer
+
 #: Names :func:`texture_value` knows.
 TEXTURES = ("brick", "gravel", "grass", "concrete", "tiles", "plain")
 
@@ -192,7 +194,8 @@ def texture_atlas(names: tuple) -> tuple:
 
 @numba.njit(cache=True, inline="always", fastmath=True)
 def _bilinear_wrap(data, offset, size, s, t):
-    # s, t in [0, 1): texture coordinates; texel centres at (i + 0.5) / size
+    # data: pointer or array; s, t in [0, 1): texture coordinates; texel
+    # centres at (i + 0.5) / size
     x = s * size - 0.5
     y = t * size - 0.5
     x0f = np.floor(x)
@@ -218,6 +221,54 @@ def _bilinear_wrap(data, offset, size, s, t):
     c = data[r1 + x0]
     d = data[r1 + x1]
     return (a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy
+
+
+@numba.njit(cache=True, inline="always", fastmath=True)
+def texture_at(data, offsets, sizes, levels, tex, px, py, pz, nx, ny, nz, scale_m, footprint,
+               contrast):
+    """:func:`sample_texture` for compiled kernels: ``data``, ``offsets`` and
+    ``sizes`` are raw pointers to the atlas arrays
+    (:func:`bumperlab.world.pointers.data_pointer`), ``levels`` the atlas's
+    levels per texture (``offsets.shape[1]``)."""
+    ax = abs(nx)
+    ay = abs(ny)
+    az = abs(nz)
+    # Projection plane by the dominant normal axis; on walls the image's rows
+    # run down the z axis.
+    if az >= ax and az >= ay:
+        s = px
+        t = -py
+    elif ax >= ay:
+        s = -py
+        t = -pz
+    else:
+        s = px
+        t = -pz
+    inv_scale = 1.0 / scale_m      # one division, not four
+    s *= inv_scale
+    t *= inv_scale
+    s -= np.floor(s)
+    t -= np.floor(t)
+    size0 = sizes[tex * levels]
+    texels = footprint * inv_scale * size0      # footprint in full-resolution texels
+    if texels <= 1.0:
+        val = _bilinear_wrap(data, offsets[tex * levels], size0, s, t)
+    else:
+        nlev = levels
+        while offsets[tex * levels + nlev - 1] < 0:
+            nlev -= 1
+        lod = min(np.log2(texels), nlev - 1.0)
+        l0 = int(lod)
+        w = lod - l0
+        val = _bilinear_wrap(data, offsets[tex * levels + l0],
+                              sizes[tex * levels + l0], s, t)
+        if w > 0.0 and l0 + 1 < nlev:
+            val += w * (_bilinear_wrap(data, offsets[tex * levels + l0 + 1],
+                                        sizes[tex * levels + l0 + 1], s, t)
+                        - val)
+    return 1.0 + contrast * (val - 1.0)
+
+
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -251,56 +302,27 @@ def sample_texture(data, offsets, sizes, tex, px, py, pz, nx, ny, nz, scale_m, f
 
     Notes
     -----
-    The shading kernels inline this function; numba's on-disk cache does not
-    notice when it changes, so delete ``world/__pycache__`` after editing it.
+    The kernels inline :func:`texture_at` (the same lookup on raw pointers:
+    see :mod:`bumperlab.world.pointers`); numba's on-disk cache does not
+    notice when an inlined function changes, so delete ``world/__pycache__``
+    after editing it.
     """
-    ax = abs(nx)
-    ay = abs(ny)
-    az = abs(nz)
-    # Projection plane by the dominant normal axis; on walls the image's rows
-    # run down the z axis.
-    if az >= ax and az >= ay:
-        s = px
-        t = -py
-    elif ax >= ay:
-        s = -py
-        t = -pz
-    else:
-        s = px
-        t = -pz
-    s /= scale_m
-    t /= scale_m
-    s -= np.floor(s)
-    t -= np.floor(t)
-    size0 = sizes[tex, 0]
-    texel0 = scale_m / size0
-    if footprint <= texel0:
-        val = _bilinear_wrap(data, offsets[tex, 0], size0, s, t)
-    else:
-        nlev = offsets.shape[1]
-        while offsets[tex, nlev - 1] < 0:
-            nlev -= 1
-        lod = min(np.log2(footprint / texel0), nlev - 1.0)
-        l0 = int(lod)
-        w = lod - l0
-        val = _bilinear_wrap(data, offsets[tex, l0], sizes[tex, l0], s, t)
-        if w > 0.0 and l0 + 1 < nlev:
-            val += w * (_bilinear_wrap(data, offsets[tex, l0 + 1], sizes[tex, l0 + 1], s, t)
-                        - val)
-    return 1.0 + contrast * (val - 1.0)
+    return texture_at(data_pointer(data), data_pointer(offsets), data_pointer(sizes),
+                      offsets.shape[1], tex, px, py, pz, nx, ny, nz, scale_m, footprint, contrast)
 
 
 @numba.njit(cache=True, nogil=True)
 def _sample_points(data, offsets, sizes, points, normals, scale_m, footprint, contrast):
     n = points.shape[0]
     out = np.empty(n)
+    dp, op, sp = data_pointer(data), data_pointer(offsets), data_pointer(sizes)
     for i in range(n):
         f = 0.0
         if footprint.shape[0] > 0:
             f = footprint[i] if footprint.shape[0] > 1 else footprint[0]
-        out[i] = sample_texture(data, offsets, sizes, 0, points[i, 0], points[i, 1],
-                                points[i, 2], normals[i, 0], normals[i, 1], normals[i, 2],
-                                scale_m, f, contrast)
+        out[i] = texture_at(dp, op, sp, offsets.shape[1], 0, points[i, 0], points[i, 1],
+                            points[i, 2], normals[i, 0], normals[i, 1], normals[i, 2], scale_m,
+                            f, contrast)
     return out
 
 
