@@ -5,9 +5,17 @@ to a new name, also inside a function it inlines, and the count is an atomic
 operation. A texture lookup inlined into a shading loop took its arrays as
 arguments and so paid eight atomic operations per ray (~30 ns, more than the
 arithmetic; measured). A kernel takes the array's data pointer once
-(:func:`data_pointer`, valid while the array lives: an argument of the
-kernel or an array it keeps) and hands that to the inlined helpers, which
-index it like an array without any counting.
+(:func:`data_pointer`) and hands that to the inlined helpers, which index it
+like an array without any counting.
+
+A pointer is valid only while its array lives, and numba frees a local array
+right after the last statement that names it: a pointer to an array the
+kernel made itself dangles in the loops that follow (read freed memory, or
+segfault where the allocator has given the pages back, as in Dask workers).
+So pointers are taken only to a kernel's own arguments, which its caller
+holds for the whole call; a kernel that needs a pointer to an array it makes
+hands the array to another kernel (``tests/world/test_pointer_lifetimes.py``
+checks every call site).
 
 :func:`call3` and :func:`call4` call a C function given its address (Embree's
 entry points, :mod:`bumperlab.world.embree`); the address is an argument at
@@ -23,7 +31,8 @@ from numba.extending import intrinsic
 
 @intrinsic
 def data_pointer(typingctx, arr):
-    """Pointer to the first element of a C-contiguous array (compiled code only)."""
+    """Pointer to the first element of a C-contiguous array (compiled code
+    only); take it only to an argument of the kernel (see the module)."""
     if not isinstance(arr, types.Array):
         return None
 

@@ -184,46 +184,23 @@ def _misses_tile(edges, f, corners):
 
 
 @numba.njit(cache=True, nogil=True)
-def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, faces,
-            face_normals, face_v0, tri_material):
-    """First hits of the rays of rows ``[row0, row1)`` (``dirs`` holds just
-    those, raster order, ``spp`` per pixel): the fields of :class:`Hits` and
-    the hit triangle (-1: none)."""
-    edges, num, box, lines = _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy,
-                             row0, row1, width)
-    n = dirs.shape[0]
-    best_t = np.full(n, np.inf)
-    tri = np.full(n, -1, np.int64)
-    # bin the triangles into tiles (in triangle order: a tie keeps the first)
+def _test_tiles(dirs, row0, row1, width, spp, R, fx, fy, cx, cy, face_normals, edges, num,
+                box, lines, start, binned, corners, best_t, tri):
+    """Test each tile's binned triangles against its rays: the nearest
+    distance ``best_t`` and triangle ``tri`` of each ray, in place. Raw
+    pointers only to the arguments (the caller keeps them alive)."""
     n_tr = (row1 - row0 + TILE_PX - 1) // TILE_PX
     n_tc = (width + TILE_PX - 1) // TILE_PX
-    start = np.zeros(n_tr * n_tc + 1, np.int64)
-    for f in range(faces.shape[0]):
-        if box[f, 0] <= box[f, 1] and box[f, 2] <= box[f, 3]:
-            for a in range((box[f, 0] - row0) // TILE_PX, (box[f, 1] - row0) // TILE_PX + 1):
-                for b in range(box[f, 2] // TILE_PX, box[f, 3] // TILE_PX + 1):
-                    start[a * n_tc + b + 1] += 1
-    for k in range(n_tr * n_tc):
-        start[k + 1] += start[k]
-    fill = start[:-1].copy()
-    corners_all = np.empty((4, 3))
-    binned = np.empty(start[-1], np.int64)
-    for f in range(faces.shape[0]):
-        if box[f, 0] <= box[f, 1] and box[f, 2] <= box[f, 3]:
-            for a in range((box[f, 0] - row0) // TILE_PX, (box[f, 1] - row0) // TILE_PX + 1):
-                for b in range(box[f, 2] // TILE_PX, box[f, 3] // TILE_PX + 1):
-                    binned[fill[a * n_tc + b]] = f
-                    fill[a * n_tc + b] += 1
     ep = data_pointer(edges)       # no reference counting in the loops below
     lp = data_pointer(lines)
-    cp = data_pointer(corners_all)
+    cp = data_pointer(corners)
     for a in range(n_tr):
         tr0 = row0 + a * TILE_PX
         tr1 = min(tr0 + TILE_PX, row1) - 1
         for b in range(n_tc):
             tc0 = b * TILE_PX
             tc1 = min(tc0 + TILE_PX, width) - 1
-            _corner_rays(R, fx, fy, cx, cy, tr0, tr1, tc0, tc1, corners_all)
+            _corner_rays(R, fx, fy, cx, cy, tr0, tr1, tc0, tc1, corners)
             for k in range(start[a * n_tc + b], start[a * n_tc + b + 1]):
                 f = binned[k]
                 if _misses_tile(ep, f, cp):
@@ -250,6 +227,43 @@ def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, face
                         if 0.0 < t < best_t[i]:
                             best_t[i] = t
                             tri[i] = f
+
+
+@numba.njit(cache=True, nogil=True)
+def _raster(dirs, row0, row1, width, spp, origin, R, fx, fy, cx, cy, verts, faces,
+            face_normals, face_v0, tri_material):
+    """First hits of the rays of rows ``[row0, row1)`` (``dirs`` holds just
+    those, raster order, ``spp`` per pixel): the fields of :class:`Hits` and
+    the hit triangle (-1: none)."""
+    edges, num, box, lines = _setup(verts, faces, face_normals, face_v0, origin, R, fx, fy, cx, cy,
+                             row0, row1, width)
+    n = dirs.shape[0]
+    best_t = np.full(n, np.inf)
+    tri = np.full(n, -1, np.int64)
+    # bin the triangles into tiles (in triangle order: a tie keeps the first)
+    n_tr = (row1 - row0 + TILE_PX - 1) // TILE_PX
+    n_tc = (width + TILE_PX - 1) // TILE_PX
+    start = np.zeros(n_tr * n_tc + 1, np.int64)
+    for f in range(faces.shape[0]):
+        if box[f, 0] <= box[f, 1] and box[f, 2] <= box[f, 3]:
+            for a in range((box[f, 0] - row0) // TILE_PX, (box[f, 1] - row0) // TILE_PX + 1):
+                for b in range(box[f, 2] // TILE_PX, box[f, 3] // TILE_PX + 1):
+                    start[a * n_tc + b + 1] += 1
+    for k in range(n_tr * n_tc):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    binned = np.empty(start[-1], np.int64)
+    for f in range(faces.shape[0]):
+        if box[f, 0] <= box[f, 1] and box[f, 2] <= box[f, 3]:
+            for a in range((box[f, 0] - row0) // TILE_PX, (box[f, 1] - row0) // TILE_PX + 1):
+                for b in range(box[f, 2] // TILE_PX, box[f, 3] // TILE_PX + 1):
+                    binned[fill[a * n_tc + b]] = f
+                    fill[a * n_tc + b] += 1
+    # A kernel of its own: it takes raw pointers to edges and lines, which
+    # must be its arguments. numba frees a local array right after the last
+    # statement that names it, so a pointer taken here would dangle.
+    _test_tiles(dirs, row0, row1, width, spp, R, fx, fy, cx, cy, face_normals, edges, num,
+                box, lines, start, binned, np.empty((4, 3)), best_t, tri)
     points = np.empty((n, 3))     # filled below, ray by ray (no second pass)
     normals = np.empty((n, 3))
     material = np.empty(n, np.int32)
