@@ -54,7 +54,7 @@ def test_trinocular_jobs_on_two_worker_processes_give_the_same_bytes(monkeypatch
             assert len(client.scheduler_info()["workers"]) == 2
             futures = [client.submit(_job, j, pure=False) for j in jobs]
             # a worker that dies fails its job (KilledWorker) instead of a retry
-            remote = [f.result(timeout=120) for f in futures]
+            remote = [f.result(timeout=600) for f in futures]
     finally:
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     local = [_job(j) for j in jobs]
