@@ -17,7 +17,6 @@ MAX_MODULE_LINES = 500
 MAX_DOCSTRING_LINES = 40
 #: Not yet split or shortened (issue 18): place -> its size today, lines.
 PENDING = {
-    "world/scene.py": 522,
     "bumper/monitor.py:FaultMonitor": 47,
     "bumper/floor.py:fit_floor": 44,
     "bumper/floor.py": 43,
