@@ -23,19 +23,11 @@ import json
 from pathlib import Path
 from unittest import mock
 
-import cv2
 import numpy as np
+from item_contrast import noise_sigma as immerkaer_sigma   # benchmarks/, beside this script
 
 ITEMS = "ABCDEF"
 LOW_RATIO = 50.0 / 145.0
-
-
-def immerkaer_sigma(image: np.ndarray) -> float:
-    """Noise σ of an image, DN (J. Immerkær, "Fast noise variance estimation", CVIU 1996)."""
-    k = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float64)
-    conv = cv2.filter2D(image.astype(np.float64), -1, k, borderType=cv2.BORDER_REFLECT)
-    h, w = image.shape
-    return float(np.sqrt(np.pi / 2) * np.abs(conv[1:-1, 1:-1]).sum() / (6 * (w - 2) * (h - 2)))
 
 
 @functools.lru_cache(maxsize=1)
