@@ -134,4 +134,5 @@ def test_a_registered_preset_rig_and_evaluation_model_run_through_a_scenario():
         results, _, _ = evaluate(parse_scenario(doc))
     objects = results["sensors"]["kinect"]["objects"]
     assert list(objects) == ["B"] and objects["B"]["tpr"] > 0.5
-    assert True in models_built and False in models_built   # the item rule and the thesis rule
+    # built for the item rule (capped by the samples) and for the thesis rule (not)
+    assert sorted(set(models_built)) == [False, True]
