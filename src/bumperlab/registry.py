@@ -240,6 +240,7 @@ ENVIRONMENT_PRESETS = Registry("environment preset", {
     "workshop": "bumperlab.world.environments:WORKSHOP",
     "basement": "bumperlab.world.environments:BASEMENT",
     "open-hall": "bumperlab.world.environments:OPEN_HALL",
+    "warehouse": "bumperlab.world.environments:WAREHOUSE",
 }, group="bumperlab.environments")
 
 #: Rig models, the scenario's ``rig.model``: name → a function

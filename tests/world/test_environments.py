@@ -123,3 +123,24 @@ def test_corridor_walls_get_shadows_of_the_rig(small_rig):
     shaded = [shade_visible(sc, sc.cast(origin, d[None]), d[None])[0]
               for sc in (with_rig, without)]
     assert shaded[0] < 0.8 * shaded[1]
+
+
+def test_the_warehouse_is_an_aisle_of_racks_with_a_cross_aisle_and_a_rack_at_its_end():
+    sc = _scene("warehouse")
+    xs = np.linspace(-5.0, 20.5, 256)
+    rows = ((xs > -5.9) & (xs < 9.9)) | ((xs > 13.1) & (xs < 21.0))
+    cross = (xs > 10.2) & (xs < 12.8)
+
+    def sideways(z, dy):
+        o = np.column_stack([xs, np.zeros_like(xs), np.full_like(xs, z)])
+        return sc.cast(o, np.tile([0, dy, 0], (len(o), 1))).distance
+
+    for dy in (1.0, -1.0):
+        beam = sideways(1.44, dy)            # the first beam level, 1.38-1.5 m
+        np.testing.assert_allclose(beam[rows], 1.6, atol=1e-6)
+        assert np.all(beam[cross] > 5.0)     # the cross aisle is open
+        loads = sideways(0.5, dy)            # pallets on the floor, 0.8 m each, some places empty
+        share = np.mean(loads[rows] < 2.8)
+        assert 0.5 < share < 0.95
+    ahead = sc.cast(np.array([[0.0, 0.0, 1.44]]), np.array([[1.0, 0.0, 0.0]])).distance[0]
+    assert ahead == pytest.approx(22.0, abs=1e-6)   # the rack across the aisle's end

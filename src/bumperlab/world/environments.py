@@ -312,10 +312,58 @@ def _open_hall(walls, floor):
     return out, lights, 0.40, 0.01
 
 
+def _pallet_rack(x0, x1, y0, y1, *, rng, beams=(1.5, 3.0, 4.5), bay=2.7, fill=0.8):
+    """A pallet rack along x in [x0, x1] x [y0, y1]: uprights every ``bay``
+    metres, a pair of beams at each level, and EUR pallets (0.8 m along the
+    beam) with a load of boxes on the floor and on every beam level."""
+    out, n = [], max(1, int(round((x1 - x0) / bay)))
+    posts = np.linspace(x0, x1 - 0.1, n + 1)
+    for x in posts:
+        for y in (y0, y1 - 0.1):
+            out.append(_box((x, y, 0.0), (x + 0.1, y + 0.1, beams[-1] + 0.8), "rack-blue"))
+    for z in beams:
+        for y in (y0, y1 - 0.06):
+            out.append(_box((x0, y, z - 0.12), (x1, y + 0.06, z), "rack-orange"))
+    for xa, xb in zip(posts[:-1] + 0.1, posts[1:]):
+        for z in (0.0, *beams):
+            for k in range(3):           # three pallet places a bay
+                if rng.random() >= fill:
+                    continue
+                c = xa + (k + 0.5) * (xb - xa) / 3
+                out.append(_box((c - 0.4, y0 + 0.05, z), (c + 0.4, y1 - 0.05, z + 0.144), "wood"))
+                top = z + 0.144 + rng.uniform(0.7, 1.15)
+                out.append(_box((c - 0.38, y0 + 0.08, z + 0.144), (c + 0.38, y1 - 0.08, top),
+                                "cardboard" if rng.random() < 0.8 else "red-paint"))
+    return out
+
+
+def _warehouse(walls, floor):
+    """A warehouse aisle, the periodic background IEC TS 61496-4-3 tests a
+    stereo device against: pallet racks on both sides of the path (inner
+    faces at y = +-1.6, uprights every 2.7 m, beams at three levels, loaded
+    pallets), a cross aisle at x = 10-13 m, a rack across the aisle's end at
+    x = 22 m, high-bay lamps over the aisle."""
+    rng = _rng("warehouse")
+    out = _room((-8.0, -12.0, 0), (30.0, 12.0, 7.5), walls=walls, floor=floor)
+    for y0, y1 in ((1.6, 2.7), (-2.7, -1.6)):
+        out += _pallet_rack(-6.0, 10.0, y0, y1, rng=rng)
+        out += _pallet_rack(13.0, 21.1, y0, y1, rng=rng)
+    end = _pallet_rack(-6.0, 6.0, 22.0, 23.1, rng=rng)     # built along x, then turned
+    turn = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
+    for o in end:
+        mesh = o.mesh.copy()
+        mesh.apply_transform(turn)           # (x, y) -> (y, x): a mirror, faces flipped
+        mesh.invert()
+        out.append(SceneObject(mesh, o.material))
+    lights = [PointLight((x, 0.0, 7.0), 60.0) for x in (-2.0, 4.0, 10.0, 16.0)]
+    return out, lights, 0.35, 0.01
+
+
 CORRIDOR = Preset(_corridor, "plain", "tiles", floor_mirror=0.03)
 WORKSHOP = Preset(_workshop, "brick", "concrete")
 BASEMENT = Preset(_basement, "concrete", "concrete")
 OPEN_HALL = Preset(_open_hall, "concrete", "concrete", floor_mirror=0.015)
+WAREHOUSE = Preset(_warehouse, "concrete", "concrete")
 
 
 def build_environment(preset: str, *, wall_texture: str | None = None,
