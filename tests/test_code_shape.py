@@ -16,12 +16,7 @@ SRC = Path(bumperlab.__file__).parent
 MAX_MODULE_LINES = 500
 MAX_DOCSTRING_LINES = 40
 #: Not yet split or shortened (issue 18): place -> its size today, lines.
-PENDING = {
-    "bumper/monitor.py:FaultMonitor": 47,
-    "bumper/floor.py:fit_floor": 44,
-    "bumper/floor.py": 43,
-    "campaign/bench.py:bench_trinocular": 43,
-}
+PENDING: dict[str, int] = {}
 
 
 def _sizes():

@@ -12,27 +12,11 @@ the mount's height (tyres wearing and deflecting, the floor under the wheels)
 moves it. The numbers come from that physics (decision 003): a wall, a box
 top or a pallet's deck 6 cm up is never admissible as a level floor.
 
-Within the tolerance a tilted plane can still pass through a low plate's top
-a few metres ahead, and the plate may hold more points than the floor; four
-rules keep such a plane from being the floor:
-
-- the floor is the lowest surface: a hypothesis scores its inliers minus
-  :data:`BELOW_WEIGHT` for every point more than :data:`BELOW_FACTOR`
-  inlier thresholds below it;
-- a surface under the chosen plane wins: when at least ``min_floor_points``
-  points lie that far below it, the fit is run on them (up to
-  :data:`PEEL_DEPTH` times), and a plane found there that is a surface of its
-  own (not the lower tail of a noisy one) is the floor;
-- a plane that rises above the prior by more than the height tolerance at
-  one of its inliers must also hold ``min_floor_points`` inliers where it
-  lies within that tolerance of the prior (it is seen where it meets the
-  floor the mount expects); a deck seen on its own, over a floor too plain to
-  give points, is no floor (judged again, on every candidate, for the plane
-  returned);
-- a plane bent up from the floor near the sensor onto a low plate or step
-  that covers the rest of the view (nothing under it for the first rule) is
-  no floor: the floor near the sensor, fitted alone, is
-  (:func:`_near_floor_if_bent`).
+Within the tolerance a tilted plane could still pass through a low plate's
+top; four rules keep it from being the floor (the lowest surface wins, a
+surface under the chosen plane is fitted again, a plane rising above the
+prior must meet the expected floor, a plane bent up near the sensor is not
+the floor: ``docs/decisions/003-floor-held-to-the-mount.md``, "The four rules").
 
 The best plane is refined by least squares (total least squares, SVD) on its
 inliers, as long as the refined plane keeps to the same rules. With fewer than
@@ -319,24 +303,17 @@ def fit_floor(points: np.ndarray, *, rng: np.random.Generator, prior_height_m: f
         Vehicle-frame (x, y) where the height offset is judged: the sensor's
         foot (its origin's x, y), metres (module notes).
     iterations : int
-        RANSAC hypotheses (three points each); the prior plane is always one
-        more. 64 finds the floor with probability > 0.9998 even when half the
-        candidate points are not floor.
-    max_tilt_deg : float
-        Largest admissible angle between the floor normal and z, degrees
-        (:data:`MAX_TILT_DEG`).
-    max_offset_m : float
-        Largest admissible difference between the plane's height at
-        ``pivot_xy`` and the prior, metres (:data:`MAX_OFFSET_M`); also the
-        anchor band of the anchor rule.
+        RANSAC hypotheses (three points each) besides the prior plane; 64
+        find the floor with p > 0.9998 when half the points are not floor.
+    max_tilt_deg, max_offset_m : float
+        Admissible tilt of the normal from z (degrees) and height offset at
+        ``pivot_xy`` (metres; also the anchor band) from the prior.
     inlier_threshold_m : float
         Distance to the plane that counts a point as floor, metres.
     min_floor_points : int
-        Fewer inliers than this: the fit is not trusted and the prior plane is
-        returned (the floor is not in view, e.g. hidden by a near obstacle, or
-        the sensor is a planar lidar above it; the calibrated mount is then
-        the best knowledge of where the floor is). A plane above the prior
-        needs this many anchored inliers too.
+        Fewer inliers: the prior plane is returned (the floor out of view;
+        the mount is then the best knowledge). A plane above the prior needs
+        this many anchored inliers too.
     score_points : int
         Hypotheses are scored on a random subset of this many candidate
         points (keeps scoring O(iterations · score_points)).

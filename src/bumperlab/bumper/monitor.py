@@ -178,11 +178,9 @@ class FaultMonitor:
 
     Parameters
     ----------
-    frame_rate_hz : float
-        The sensor's frame rate.
-    latency_s : float
-        Expected delay between exposure and the check (the detector's
-        latency, when the check runs on its output), seconds.
+    frame_rate_hz, latency_s : float
+        The sensor's frame rate (Hz); the expected delay from exposure to the
+        check (the detector's latency when it checks its output), s.
     max_age_s : float, optional
         A frame older than this at ``now_s`` is stale; default
         ``latency_s + 2 / frame_rate_hz`` (two frame periods late).
@@ -198,17 +196,14 @@ class FaultMonitor:
     - missing: no timestamp, no images and no points, a None image or cloud,
       fewer than ``min_points`` points;
     - stale: ``now_s - frame_timestamp_s > max_age_s``;
-    - frozen: the timestamp did not advance, or an image (or the point cloud)
-      is byte-identical to one of its last :data:`FROZEN_HISTORY` copies (a
-      real sensor's noise never repeats; the copies are kept while a frame
-      lacks that input, so A, dropout, A is frozen, and A, B, A, B too);
-    - implausible: timestamp not finite, going backwards or more than one
-      frame period in the future; NaN/inf or impossible points; black,
-      saturated or constant camera images, or a camera of a rig that sees no
-      texture where its partner does (:func:`frame_image_faults`).
+    - frozen: the timestamp did not advance, or an input byte-identical to
+      one of its last :data:`FROZEN_HISTORY` copies (noise never repeats:
+      A, dropout, A is frozen, and A, B, A, B too);
+    - implausible: a timestamp not finite, going back or a frame period
+      ahead; NaN/inf or impossible points; black, saturated, constant or
+      textureless images (:func:`frame_image_faults`).
 
-    The state (last timestamp, the last copies of each input) is updated on every call,
-    faulty or not; :meth:`reset` forgets it (after a sensor restart).
+    The state is updated on every call, faulty or not; :meth:`reset` forgets it.
 
     Examples
     --------

@@ -55,19 +55,12 @@ def bench_trinocular(repeats: int = 5, *, post=None, method: str = "sparse-edge"
     """Median time of one trinocular frame and of StereoBM on one pair.
 
     The frame is what the virtual bumper does per capture: sparse edge stereo
-    on both pairs (Left–Right and Up–Left), fusion, triangulation into the
-    vehicle frame, and ``post`` (the bumper's floor removal and decision, a
-    callable the caller passes; timed as part of the frame). The reference is
-    ``cv2.StereoBM`` (block size 9) on the Left–Right pair of the same images,
-    searching the disparities the frame's matchers search: the distances of
-    interest start at 1 m, and the matchers search out to
-    :data:`~bumperlab.stereo.methods.SEARCH_MAX_DISTANCE_M` (100 m) before they
-    keep what lies within 10 m (so that a far wall does not match a repeated
-    structure inside the range), i.e. 112 disparities from 1 at f = 500 px,
-    B = 0.2 m; StereoBM on only the 96 of 1–10 m would do 14 % less work than
-    the frame it is compared with. Same process, one thread for OpenCV and
-    numba, the two timed alternately so both see the same machine load;
-    medians.
+    on both pairs, fusion, triangulation and ``post``. The reference is
+    ``cv2.StereoBM`` (block 9) on the same Left–Right pair over the
+    disparities the frame searches (1 m to
+    :data:`~bumperlab.stereo.methods.SEARCH_MAX_DISTANCE_M`: 112 at f = 500 px,
+    B = 0.2 m). One thread for OpenCV and numba, the two timed alternately
+    under the same load; medians.
 
     Parameters
     ----------
