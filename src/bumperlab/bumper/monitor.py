@@ -182,8 +182,7 @@ class FaultMonitor:
         The sensor's frame rate (Hz); the expected delay from exposure to the
         check (the detector's latency when it checks its output), s.
     max_age_s : float, optional
-        A frame older than this at ``now_s`` is stale; default
-        ``latency_s + 2 / frame_rate_hz`` (two frame periods late).
+        Older at ``now_s``: stale (default ``latency_s + 2 / frame_rate_hz``).
     max_range_m, z_limits_m, min_points
         See :func:`point_faults`.
     image_options : dict, optional
