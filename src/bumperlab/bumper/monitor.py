@@ -191,9 +191,7 @@ class FaultMonitor:
     Notes
     -----
     Faults found:
-
-    - missing: no timestamp, no images and no points, a None image or cloud,
-      fewer than ``min_points`` points;
+    - missing: no timestamp, no input, fewer than ``min_points`` points;
     - stale: ``now_s - frame_timestamp_s > max_age_s``;
     - frozen: the timestamp did not advance, or an input byte-identical to
       one of its last :data:`FROZEN_HISTORY` copies (noise never repeats:
