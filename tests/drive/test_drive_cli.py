@@ -70,17 +70,18 @@ def test_a_drive_toward_the_rig_stops_short_of_it(toward_rig):
     assert res["clearance_m"] == pytest.approx(doc["drive"]["truth_path_x_m"] - res["stop_x_m"])
 
 
-def test_without_the_temporal_filter_each_frame_decides_alone_and_s_is_shorter(toward_rig):
+def test_by_default_each_frame_decides_alone_and_the_temporal_filter_lengthens_s(toward_rig):
     from bumperlab.bumper.temporal import TemporalSettings
 
     d = toward_rig
-    (d / "alone.yaml").write_text(TOWARD_RIG.replace("frame_rate_hz: 5}",
-                                                     "frame_rate_hz: 5, temporal: false}"))
-    r = _bumperlab("drive", d / "alone.yaml", "--out", d / "alone")
-    assert r.returncode == 0, r.stderr
-    alone = json.loads((d / "alone" / "drive.json").read_text())
+    alone = json.loads((d / "out" / "drive.json").read_text())
     assert all(f["nearest_obstacle_m"] == f["nearest_obstacle_raw_m"] for f in alone["frames"])
-    with_filter = json.loads((d / "out" / "drive.json").read_text())
+    (d / "filtered.yaml").write_text(TOWARD_RIG.replace("frame_rate_hz: 5}",
+                                                        "frame_rate_hz: 5, temporal: true}"))
+    r = _bumperlab("drive", d / "filtered.yaml", "--out", d / "filtered")
+    assert r.returncode == 0, r.stderr
+    with_filter = json.loads((d / "filtered" / "drive.json").read_text())
+    assert not with_filter["result"]["contact"]
     t = TemporalSettings.at_rate(5.0)
     added = 1.1 * 2.78 * (t.confirm_frames / 5.0 - 1 / 5.0 + t.processing_s)   # rated speed
     s_alone = alone["drive"]["sensors"]["lidar"]["stopping_distance_m"]

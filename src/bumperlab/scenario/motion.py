@@ -64,8 +64,9 @@ class Motion(_Strict):
     odometry : Odometry
     temporal : bool
         Obstacles confirmed over frames by the temporal bumper
-        (:mod:`bumperlab.bumper.temporal`; its latency enters S); false: each
-        frame decides alone.
+        (:mod:`bumperlab.bumper.temporal`; its latency enters S). Off by
+        default: it does not yet confirm a thin object crossing the path
+        within the latency S assumes (decision 012, "Known limits").
     auto_restart : bool
         Resume after a STOP once the path is CLEAR again. Default false: ISO
         3691-4 §4.1.14 allows no automatic restart after a protective stop.
@@ -79,7 +80,7 @@ class Motion(_Strict):
     frame_rate_hz: _upto(60) = 15.0
     odometry: Odometry = Odometry()
     auto_restart: bool = False
-    temporal: bool = True
+    temporal: bool = False
 
     @model_validator(mode="before")
     @classmethod
