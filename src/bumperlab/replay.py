@@ -94,6 +94,8 @@ def decide_points(points_vehicle: np.ndarray, T: np.ndarray, sensor, vehicle, *,
     -------
     BumperDecision
     """
+    from bumperlab.bumper.coverage import END_BAND_M, END_BAND_POINTS, floor_returns_at_end
+    from bumperlab.bumper.decision import BumperDecision, Decision
     from bumperlab.bumper.frame import bumper_decision
     from bumperlab.bumper.settings import BumperSettings, SensorView
 
@@ -106,6 +108,18 @@ def decide_points(points_vehicle: np.ndarray, T: np.ndarray, sensor, vehicle, *,
         settings=BumperSettings.for_planar(planar),
         view=SensorView(range_m=sensor.max_range_m,
                         scan_plane=_scan_plane(T) if planar else None))
+    if decision.decision is Decision.CLEAR and not planar:
+        # its field of view is not known: the cloud itself must show the
+        # path's floor where the stop zone ends
+        volume = decision.obstacle_rule.volume
+        n = floor_returns_at_end(points_vehicle, volume)
+        if n < END_BAND_POINTS:
+            end = volume.stop_end_x_m
+            decision = BumperDecision(
+                Decision.SLOW, None, 0,
+                f"{n} floor return(s) in the path from x = {end - END_BAND_M:.2f} m on (the "
+                f"stop zone ends at {end:.2f} m; {END_BAND_POINTS} needed): it does not show "
+                "that it measures the path out to there, so it cannot vouch for a clear path")
     return decision
 
 

@@ -242,3 +242,19 @@ def test_docstring_examples():
 
     result = doctest.testmod(freshness)
     assert result.attempted == 2 and result.failed == 0
+
+
+def test_floor_returns_at_the_stop_zone_end_count_only_floor_in_the_path_from_there_on():
+    from bumperlab.bumper.coverage import END_BAND_M, floor_returns_at_end
+    from bumperlab.bumper.volume import DetectionVolume
+
+    vol = DetectionVolume(vehicle_width_m=1.0, vehicle_height_m=2.0, stop_length_m=6.0)
+    end = vol.stop_end_x_m
+    x = np.linspace(0.5, 9.0, 86)
+    floor = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    far = int(np.count_nonzero(x >= end - END_BAND_M))
+    assert floor_returns_at_end(floor, vol) == far > 0
+    assert floor_returns_at_end(floor + [0, 2.0, 0], vol) == 0          # beside the path
+    assert floor_returns_at_end(floor + [0, 0, 0.3], vol) == 0          # not on the floor
+    assert floor_returns_at_end(floor[x < end - 1.0], vol) == 0         # floor seen short of it
+    assert floor_returns_at_end(floor + [0, 0, 0.3], vol, floor_height_m=0.3) == far

@@ -114,6 +114,30 @@ def test_decide_stops_for_a_box_2_m_ahead_not_for_the_floor(tmp_path, recording,
     assert res["decision"] == "stop" and res["nearest_obstacle_m"] == pytest.approx(3.0, abs=0.01)
 
 
+def test_decide_does_not_vouch_for_a_path_the_cloud_does_not_show(tmp_path, recording,
+                                                                   capsys, restore_sigterm):
+    # a recorded sensor's field of view is unknown: without floor returns in
+    # the path out to the stop zone's end it cannot say CLEAR (found by a review:
+    # a cloud all behind the sensor, or floor only 1 m ahead, gave CLEAR)
+    floor = _floor(np.random.default_rng(4))
+    code, out, _ = _main(capsys, "decide", _save(tmp_path, "floor.npy", floor), "--config",
+                         recording, "--json")
+    assert code == 0 and json.loads(out)["decision"] == "clear"
+    for name, cloud in (("behind.npy", floor * [-1, 1, 1]),
+                        ("beside.npy", floor + [0, 3.0, 0]),
+                        ("near.npy", floor[floor[:, 0] < 1.0])):
+        code, out, _ = _main(capsys, "decide", _save(tmp_path, name, cloud), "--config",
+                             recording, "--json")
+        res = json.loads(out)
+        assert code == 0 and res["decision"] == "slow", (name, res)
+        assert "floor return(s) in the path from x = " in res["reason"]
+
+
+def _save(folder, name, points):
+    np.save(folder / name, np.asarray(points, dtype=np.float64))
+    return folder / name
+
+
 @pytest.mark.parametrize("content,why", [
     ("VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\n", "not a readable PCD file"),
     ("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"

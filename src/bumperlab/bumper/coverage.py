@@ -187,3 +187,40 @@ def measured_end_faults(volume, *, in_view, floor_height_m: float, reach_x: floa
             f"cross-section ({volume.floor_margin_m:.2f}..{volume.vehicle_height_m:.2f} m "
             "above the floor), " + " and ".join(why) + "; an obstacle the truck drives "
             "towards would never be seen inside its stop zone: it cannot vouch for the path"]
+
+
+#: Floor returns from this far before the stop zone's end on show that a
+#: sensor of unknown field of view measures the path out to there, metres.
+END_BAND_M = 0.5
+#: Floor returns that band must hold (a handful could be stray points).
+END_BAND_POINTS = 10
+
+
+def floor_returns_at_end(points: np.ndarray, volume, *, floor_height_m: float = 0.0,
+                         tolerance_m: float = 0.05) -> int:
+    """Floor returns in the path from just before the stop zone's end on.
+
+    For a sensor whose field of view is not known (a recorded cloud), the
+    evidence that it measures the path out to where the stop zone ends: its
+    points on the floor (within ``tolerance_m``) in the path's width from
+    :data:`END_BAND_M` before ``volume.stop_end_x_m`` on.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+        Vehicle frame, metres.
+    volume : DetectionVolume
+    floor_height_m, tolerance_m : float
+        The floor's z and the band around it, metres.
+
+    Returns
+    -------
+    int
+        The number of such points.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    end = volume.stop_end_x_m
+    inside = ((p[:, 0] >= end - END_BAND_M)
+              & (np.abs(p[:, 1]) <= volume.path_width_m / 2)
+              & (np.abs(p[:, 2] - floor_height_m) <= tolerance_m))
+    return int(np.count_nonzero(inside))
