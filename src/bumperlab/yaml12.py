@@ -150,6 +150,33 @@ def load(text: str):
     return yaml.load(text, Loader=Yaml12Loader)
 
 
+def open_regular_file(path: str | Path, *, what: str) -> int:
+    """Open a regular file for reading without blocking; its file descriptor.
+
+    A FIFO, a device, a socket or a folder is refused at once (opening a
+    FIFO this way never waits for a writer).
+
+    Raises
+    ------
+    InputError
+        ``"<path>: cannot read the file (...)"``, naming ``what`` was expected.
+    """
+    shown = str(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise InputError(f"{shown}: cannot read the file ({exc.strerror})") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        raise InputError(f"{shown}: cannot read the file ({kind}, not a regular file); "
+                         f"expected {what}")
+    return fd
+
+
 def read_text_file(path: str | Path, *, max_bytes: int, what: str) -> str:
     """The UTF-8 text of a regular file of at most ``max_bytes``.
 
@@ -178,18 +205,8 @@ def read_text_file(path: str | Path, *, max_bytes: int, what: str) -> str:
         ``max_bytes``, not UTF-8, or holding a NUL byte.
     """
     shown = str(path)
+    fd = open_regular_file(path, what=what)
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except OSError as exc:
-        raise InputError(f"{shown}: cannot read the file ({exc.strerror})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
-                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
-                    else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-            raise InputError(f"{shown}: cannot read the file ({kind}, not a regular file); "
-                             f"expected {what}")
         chunks, size = [], 0
         while size <= max_bytes:
             try:

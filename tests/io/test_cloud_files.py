@@ -1,5 +1,7 @@
 """A user's cloud files: PCD (pypcd4) in all three encodings, PLY, .npy; bad files refused."""
 
+import os
+
 import numpy as np
 import pytest
 from pypcd4 import Encoding
@@ -111,3 +113,20 @@ def test_finite_points_keeps_order_and_counts():
     assert finite_points(pts, "s").tolist() == [[0, 0, 0], [2, 2, 2]]
     with pytest.raises(InputError, match=r"^s: none of the 2 points is finite"):
         finite_points(pts[1:3], "s")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="FIFOs are POSIX")
+def test_a_fifo_or_a_device_is_refused_at_once_not_read(tmp_path):
+    # found by a review: `decide f.ply` on a FIFO hung, on /dev/zero ran out of memory
+    from bumperlab.io.bags import bag_info
+    from bumperlab.io.pointcloud import read_cloud
+
+    os.mkfifo(tmp_path / "f.ply")
+    os.mkfifo(tmp_path / "f.bag")
+    (tmp_path / "z.npy").symlink_to("/dev/zero")
+    for name, kind in (("f.ply", "a FIFO"), ("z.npy", "a device")):
+        with pytest.raises(InputError, match=f"{name}: cannot read the file \\({kind}, not a "
+                                             "regular file\\); expected a point-cloud file"):
+            read_cloud(tmp_path / name)
+    with pytest.raises(InputError, match="f.bag: cannot read the file \\(a FIFO"):
+        bag_info(tmp_path / "f.bag")

@@ -10,6 +10,7 @@ The messages are decoded by :mod:`bumperlab.io.rosmsg`.
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,6 +19,7 @@ from typing import Any, Iterator, NamedTuple
 import numpy as np
 
 from bumperlab.errors import InputError
+from bumperlab.yaml12 import open_regular_file
 from bumperlab.io import rosmsg
 from bumperlab.text import shorten
 
@@ -65,9 +67,11 @@ def _bag_paths(path: Path) -> list[Path]:
     """What AnyReader opens: a ROS 1 file, or a ROS 2 folder (a lone .mcap/.db3 file too)."""
     if not path.exists():
         raise InputError(f"{path}: no such bag (a ROS 1 .bag file or a ROS 2 bag folder)")
-    if path.is_dir() or path.suffix == ".bag":
+    if path.is_dir():
         return [path]
-    if path.suffix in (".mcap", ".db3"):
+    if path.suffix in (".bag", ".mcap", ".db3"):
+        # a FIFO or a device would block or feed the reader without end
+        os.close(open_regular_file(path, what="a bag"))
         return [path]
     raise InputError(f"{path}: not a bag (a ROS 1 .bag file, a ROS 2 bag folder, or its "
                      ".mcap / .db3 file)")

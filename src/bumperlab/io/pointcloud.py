@@ -10,17 +10,21 @@ binary little-endian, the same bytes for the same points.
 from __future__ import annotations
 
 import io
+import os
 from pathlib import Path
 
 import numpy as np
 
 from bumperlab.errors import InputError
+from bumperlab.yaml12 import open_regular_file
 from bumperlab.io import read_input_bytes
 from bumperlab.io.atomic import write_bytes_atomic
 from bumperlab.text import shorten
 
 #: The file suffixes :func:`read_cloud` reads.
 CLOUD_SUFFIXES = (".pcd", ".ply", ".npy")
+#: Largest point-cloud file read, bytes (4 GiB: 10^8 points of 40 bytes).
+MAX_CLOUD_BYTES = 4 << 30
 
 
 def _why(exc: Exception) -> str:
@@ -284,4 +288,11 @@ def read_cloud(path: str | Path) -> np.ndarray:
     if reader is None:
         raise InputError(f"{path}: unknown point-cloud format '{Path(path).suffix}'; "
                          f"expected one of {', '.join(CLOUD_SUFFIXES)}")
+    # a FIFO would block the reader, a device (/dev/zero) feed it without end
+    fd = open_regular_file(path, what="a point-cloud file")
+    size = os.fstat(fd).st_size
+    os.close(fd)
+    if size > MAX_CLOUD_BYTES:
+        raise InputError(f"{path}: the file is larger than {MAX_CLOUD_BYTES:,} bytes; "
+                         "expected a point-cloud file")
     return finite_points(reader(path), str(path))
