@@ -48,6 +48,14 @@ def test_calib_txt_is_parsed_and_checked(tmp_path):
     p.write_text("baseline=120\n")
     with pytest.raises(InputError, match="no 'cam0=' line"):
         read_calib(p)
+    cam = "cam0=[1000 0 300; 0 1000 200; 0 0 1]\n"
+    for text, why in ((cam + "baseline=120\nndisp=nan\n", "calib.txt:3: ndisp: not a finite"),
+                      (cam + "baseline=120\nndisp=1e9\n", "ndisp must lie in"),
+                      (cam + "baseline=0\n", "must be > 0"),
+                      (cam + "baseline=120\ndoffs=inf\n", "doffs: not a finite")):
+        p.write_text(text)
+        with pytest.raises(InputError, match=why):
+            read_calib(p)
 
 
 def test_a_folder_round_trip_and_its_errors(tmp_path):

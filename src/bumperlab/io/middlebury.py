@@ -142,9 +142,15 @@ def read_calib(path: str | Path) -> dict:
                 out[key] = float(value)
         except ValueError:
             raise InputError(f"{path}:{n}: {key}: not a number: {value[:40]!r}") from None
+        if not np.isfinite(out[key]).all():
+            raise InputError(f"{path}:{n}: {key}: not a finite number: {value[:40]!r}")
     for key in ("cam0", "baseline"):
         if key not in out:
             raise InputError(f"{path}: no '{key}=' line")
+    if not (out["baseline"] > 0 and out["cam0"][0, 0] > 0):
+        raise InputError(f"{path}: baseline and cam0's focal length must be > 0")
+    if "ndisp" in out and not 1 <= out["ndisp"] <= _MAX_SIDE:
+        raise InputError(f"{path}: ndisp must lie in [1, {_MAX_SIDE}], got {out['ndisp']:g}")
     return out
 
 
@@ -179,6 +185,9 @@ def read_middlebury(folder: str | Path) -> MiddleburyPair:
     truth = np.where(np.isfinite(truth), truth, np.nan).astype(np.float32)
     if not np.isfinite(truth).any():
         raise InputError(f"{folder / 'disp0GT.pfm'}: no pixel has a ground truth")
+    if np.nanmax(np.abs(truth)) > _MAX_SIDE:
+        raise InputError(f"{folder / 'disp0GT.pfm'}: disparities beyond ±{_MAX_SIDE} px "
+                         "(the image is at most that wide)")
     calib = read_calib(folder / "calib.txt")
     ndisp = calib.get("ndisp")
     return MiddleburyPair(left, right, truth, focal_px=float(calib["cam0"][0, 0]),
