@@ -123,6 +123,19 @@ def test_a_bad_motion_block_is_exit_2_one_line_nothing_written(tmp_path, case):
     assert not (tmp_path / "out").exists()
 
 
+def test_a_start_beyond_the_drop_off_is_refused(tmp_path):
+    # found by a review: the truck could start in the void beyond the dock edge
+    p = tmp_path / "void.yaml"
+    p.write_text(TOWARD_RIG.replace("environment: {preset: workshop}",
+                                    "environment: {preset: workshop, drop_off_m: 9.5}")
+                 .replace("until: stop,", "until: stop, start_m: 9.6,"))
+    r = _bumperlab("drive", p, "--out", tmp_path / "out")
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert "motion.start_m: the truck would start at x = 9.6 m, at or beyond " in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
 def test_braking_needs_a_braking_distance(tmp_path):
     text = TOWARD_RIG + "vehicle: {braking_distance_m: 0.0, measuring_error_m: 0.5}\n"
     with pytest.raises(Exception, match="vehicle.braking_distance_m > 0"):

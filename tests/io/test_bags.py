@@ -220,6 +220,9 @@ def test_pointcloud2_refuses_what_it_cannot_decode():
         pointcloud2_points(_pc2(XYZ, data=ok, height=2), "s")
     with pytest.raises(InputError, match=r"^s: PointCloud2 row_step/step 6 bytes is shorter"):
         pointcloud2_points(_pc2(XYZ, data=ok, row_step=6), "s")
+    # found by a review: an x of two values a point made `replay` exit 1
+    with pytest.raises(InputError, match=r"^s: PointCloud2 field\(s\) x hold more than one"):
+        pointcloud2_points(_pc2([("x", 0, 7, 2)] + XYZ[1:], data=ok * 2, step=16), "s")
 
 
 def test_image_and_camera_info_refusals():

@@ -77,6 +77,10 @@ def pointcloud2_fields(msg, source: str) -> dict[str, np.ndarray]:
     if not {"x", "y", "z"} <= set(names):
         raise InputError(f"{source}: PointCloud2 has no x, y, z fields (fields: "
                          f"{', '.join(names) or 'none'})")
+    several = [f.name for f in msg.fields if f.name in "xyz" and int(f.count) > 1]
+    if several:
+        raise InputError(f"{source}: PointCloud2 field(s) {', '.join(several)} hold more than "
+                         "one value a point; x, y and z must be one value each")
     step = int(msg.point_step)
     try:
         dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets,

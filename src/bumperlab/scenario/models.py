@@ -174,7 +174,8 @@ class Scenario(_Strict):
     def _drive_runs(self):
         # what the drive derives from motion and vehicle together; each text
         # starts with its key (the loader prints it in place of "(top level)")
-        faults = [] if self.motion is None else motion_faults(self.motion, self.vehicle)
+        faults = ([] if self.motion is None else
+                  motion_faults(self.motion, self.vehicle, self.environment))
         if faults:
             raise ValueError("; ".join(faults))
         return self

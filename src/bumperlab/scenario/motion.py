@@ -113,13 +113,15 @@ class Motion(_Strict):
         return int(math.ceil(self.end_s * self.frame_rate_hz - 1e-9))
 
 
-def motion_faults(motion: Motion, vehicle) -> list[str]:
+def motion_faults(motion: Motion, vehicle, environment=None) -> list[str]:
     """What a drive cannot run with this vehicle, one text per fault (key first).
 
     Parameters
     ----------
     motion : Motion
     vehicle : bumperlab.scenario.Vehicle
+    environment : bumperlab.scenario.Environment, optional
+        Its ``drop_off_m``: the truck must start on the floor.
 
     Returns
     -------
@@ -138,6 +140,11 @@ def motion_faults(motion: Motion, vehicle) -> list[str]:
         faults.append("motion: a drive needs vehicle.braking_distance_m > 0 and "
                       "vehicle.speed_mps > 0 (the braking deceleration is "
                       "speed_mps² / (2 braking_distance_m))")
+    drop = getattr(environment, "drop_off_m", None)
+    if drop is not None and motion.start_m >= drop:
+        faults.append(f"motion.start_m: the truck would start at x = {motion.start_m:g} m, at "
+                      f"or beyond environment.drop_off_m ({drop:g} m), where the floor has "
+                      "ended")
     if motion.n_frames > MAX_DRIVE_FRAMES:
         faults.append(f"motion.frame_rate_hz: {motion.n_frames} frames "
                       f"({motion.end_s:g} s at {motion.frame_rate_hz:g} Hz) are more than "
