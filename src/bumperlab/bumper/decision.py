@@ -89,8 +89,10 @@ class ObstacleRule:
     ----------
     otherwise : BumperDecision
         The frame's decision had no obstacle point counted: what its other
-        rules (sensor range, drop-off in the slow zone, floor not vouched,
-        scan plane) say.
+        rules (sensor range, drop-off in the slow zone, floor not vouched or
+        not seen, scan plane) say; with obstacles counted and
+        ``detection_frames == 1`` (no filter over frames), without the
+        floor-seen check.
     heights_m : (n,) float
         Height above the fitted floor of each point of the obstacle cloud
         returned beside the decision (same order), metres.

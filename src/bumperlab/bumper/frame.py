@@ -186,7 +186,11 @@ def bumper_decision(cloud: PointCloud | None, vehicle_cfg, *, detector_latency_s
         # SLOW, not STOP: a floor too plain or too glossy to judge is no fault
         # of the sensor; its depths are unverified, not known to be wrong
         decision = BumperDecision(Decision.SLOW, None, 0, unvouched)
-    if decision.decision is Decision.CLEAR:
+    # the floor-seen check (~50 ms a rig frame) matters when no obstacle
+    # decides, or for a filter over frames that may reject the obstacle
+    floor_needed = (obstacle_decision.decision is Decision.CLEAR
+                    or settings.detection_frames > 1)
+    if decision.decision is Decision.CLEAR and floor_needed:
         # SLOW, not STOP: floor the rig does not see may be a drop-off, or a
         # floor too plain or dim to match; obstacle points that hide it are
         # already a STOP or SLOW, and positive evidence of a gap is floor_gap's
